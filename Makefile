@@ -1,0 +1,50 @@
+# Two commands from a fresh clone: `make book` and `make test`.
+# Both create .venv from environment.lock when it is missing or older than the lock.
+
+PYTHON ?= python3.11
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+# Sphinx: -W turns warnings (and failing notebook cells) into errors, -n is nitpicky,
+# --keep-going reports every problem before failing.
+JB_FLAGS := -W -n --keep-going
+JB_BUILD := $(BIN)/jupyter-book build . --config book/_config.yml --toc book/_toc.yml \
+            --path-output book $(JB_FLAGS)
+
+.PHONY: all book test lint lock clean venv
+
+all: test book
+
+venv: $(STAMP)
+
+$(STAMP): environment.lock pyproject.toml
+	rm -rf $(VENV)
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r environment.lock
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation --editable .
+	$(BIN)/python -m pip check
+	touch $(STAMP)
+
+book: $(STAMP)
+	rm -rf book/_build/.doctrees
+	MPLBACKEND=Agg $(JB_BUILD)
+	@echo "Book: book/_build/html/index.html"
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+test: lint
+	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+# Regenerate environment.lock from environment.in (needs the package registry).
+lock:
+	$(PYTHON) -m venv .lock-tools
+	.lock-tools/bin/python -m pip install --quiet uv
+	.lock-tools/bin/uv pip compile --quiet --generate-hashes --python-version 3.11.7 \
+	    environment.in -o environment.lock
+	rm -rf .lock-tools
+
+clean:
+	rm -rf $(VENV) book/_build .pytest_cache .hypothesis .ruff_cache .lock-tools
+	find . -name __pycache__ -type d -prune -exec rm -rf {} +

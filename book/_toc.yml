@@ -1,0 +1,11 @@
+# Paths are relative to the repository root (the build runs from there).
+format: jb-book
+root: book/intro
+parts:
+  - caption: The reproduction
+    chapters:
+      - file: notebooks/00_setting
+  - caption: Accounting
+    chapters:
+      - file: book/scorecard
+      - file: book/errata
