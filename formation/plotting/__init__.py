@@ -1,0 +1,7 @@
+"""Plots of the package's objects; the only part of the package that imports matplotlib.
+
+One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported here. Every plot
+function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
+"""
+
+__all__: list[str] = []
