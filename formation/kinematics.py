@@ -491,6 +491,9 @@ def desired_follower_pose(leader_pose, *, a_d, phi_d, b):
     array([ 30., 300.,   0.])
     """
     leader_pose = _pose("leader_pose", leader_pose)
+    a_d = _at_least("a_d", _finite("a_d", a_d), 0.0, strict=False)
+    phi_d = _finite("phi_d", phi_d)
+    _batch_shape({"leader_pose": leader_pose.shape[:-1], "a_d": a_d.shape, "phi_d": phi_d.shape})
     return follower_pose_from_separation_bearing(
         leader_pose, a=a_d, phi=phi_d, theta_n=leader_pose[..., 2], b=b
     )
