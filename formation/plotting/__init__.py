@@ -4,4 +4,6 @@ One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported 
 function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
-__all__: list[str] = []
+from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
+
+__all__: list[str] = ["draw_robot", "plot_formation_geometry", "plot_paths"]
