@@ -46,3 +46,7 @@ def test_plot_paths_draws_both_paths():
     drawn = plot_paths(leader, leader - [40.0, 0.0, 0.0], every=10)
     assert_allclose(drawn["leader"].get_xdata(), leader[:, 0])
     assert len(drawn["robots"]) == 2 * 3  # samples 0, 10, 20
+    x, y = drawn["links"][
+        1
+    ].get_data()  # sample 10, t = 1 s: leader (110, 200), follower 40 behind
+    assert_allclose([x[0], y[0], x[1], y[1]], [110.0, 200.0, 70.0, 200.0])

@@ -223,14 +223,14 @@ def plot_paths(leader_path, follower_path, *, ax=None, every=None):
     ax : matplotlib.axes.Axes, optional
         Where to draw; a new figure when omitted.
     every : int, optional
-        Draw the robots every ``every`` samples (and at the last one); default a fifth of
-        the path.
+        Draw the robots every ``every`` samples (and at the last one), a dashed link joining
+        the two at each such instant; default a fifth of the path.
 
     Returns
     -------
     dict
         ``"leader"`` and ``"follower"``: the path lines; ``"robots"``: the
-        :func:`draw_robot` results.
+        :func:`draw_robot` results; ``"links"``: the lines joining simultaneous robots.
 
     Examples
     --------
@@ -250,12 +250,14 @@ def plot_paths(leader_path, follower_path, *, ax=None, every=None):
         follower[:, 0], follower[:, 1], color="C1", lw=1.2, label="follower"
     )
     instants = sorted({*range(0, len(leader), every), len(leader) - 1})
-    robots = []
+    robots, links = [], []
     for k in instants:
         robots.append(draw_robot(leader[k], ax=ax, color="C0"))
         robots.append(draw_robot(follower[k], ax=ax, color="C1"))
+        pair = np.stack([leader[k, :2], follower[k, :2]], axis=1)
+        links.append(ax.plot(*pair, color="0.4", lw=0.8, ls="--")[0])
     ax.set_xlabel("x (px)")
     ax.set_ylabel("y (px)")
     ax.set_aspect("equal")
     ax.legend(loc="best", fontsize=8)
-    return {"leader": leader_line, "follower": follower_line, "robots": robots}
+    return {"leader": leader_line, "follower": follower_line, "robots": robots, "links": links}
