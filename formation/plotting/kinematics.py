@@ -174,26 +174,11 @@ def plot_formation_geometry(leader_pose, follower_pose, *, b, a_d=None, phi_d=No
         label_radius=0.55 * reach,
     )
     r = 1.5 * ROBOT_RADIUS_PX
-    drawn["theta_m"] = _angle_arc(
-        ax,
-        leader[:2],
-        r,
-        0.0,
-        float(leader[2]),
-        color="C0",
-        label=r"$\theta_m$",
-        label_radius=1.35 * r,
-    )
-    drawn["theta_n"] = _angle_arc(
-        ax,
-        follower[:2],
-        r,
-        0.0,
-        float(follower[2]),
-        color="C1",
-        label=r"$\theta_n$",
-        label_radius=1.35 * r,
-    )
+    for key, pose, color in [("theta_m", leader, "C0"), ("theta_n", follower, "C1")]:
+        label = rf"$\theta_{key[-1]}$"
+        drawn[key] = _angle_arc(
+            ax, pose[:2], r, 0.0, float(pose[2]), color=color, label=label, label_radius=1.35 * r
+        )
     # Labels beside the middles of the a and b segments, on their left-hand sides.
     along_a = np.asarray(point - leader[:2]) / max(float(a), 1e-9)
     normal_a = np.array([-along_a[1], along_a[0]])
