@@ -1,0 +1,58 @@
+"""Checks shared by the fuzzy modules: each raises ``ValueError`` naming the parameter."""
+
+import math
+
+import numpy as np
+
+
+def finite_float(name, value):
+    """Return ``value`` as a float, or raise if it is not a finite real number."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"`{name}` must be a finite number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise ValueError(f"`{name}` must be a finite number, got {value!r}")
+    return number
+
+
+def positive_float(name, value):
+    """Return ``value`` as a float, or raise if it is not finite and > 0."""
+    number = finite_float(name, value)
+    if number <= 0.0:
+        raise ValueError(f"`{name}` must be positive, got {value!r}")
+    return number
+
+
+def ordered(names, values):
+    """Raise unless ``values`` are non-decreasing; ``names`` label them in the message."""
+    for i in range(len(values) - 1):
+        if values[i] > values[i + 1]:
+            n1, n2, v1, v2 = names[i], names[i + 1], values[i], values[i + 1]
+            raise ValueError(f"`{n1}` must not exceed `{n2}`, got {n1}={v1!r} > {n2}={v2!r}")
+
+
+def first_bad(mask):
+    """Index tuple of the first True entry of a boolean array (for error messages)."""
+    return tuple(int(i) for i in np.argwhere(mask)[0])
+
+
+def finite_array(name, value):
+    """Return ``value`` as a float array, or raise if any entry is not finite."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"`{name}` must be an array of numbers, got {value!r}") from None
+    if not np.all(np.isfinite(array)):
+        if array.ndim == 0:
+            raise ValueError(f"`{name}` must be finite, got {float(array)}")
+        where = first_bad(~np.isfinite(array))
+        raise ValueError(f"`{name}` must be finite, got {array[where]} at index {where}")
+    return array
+
+
+def choice(name, value, options):
+    """Raise unless ``value`` is one of ``options``."""
+    if value not in options:
+        raise ValueError(f"`{name}` must be one of {', '.join(map(repr, options))}, got {value!r}")
+    return value
