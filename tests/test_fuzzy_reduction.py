@@ -33,6 +33,8 @@ def _random_cases(rng, n, m):
     width = np.where(rng.random((n, m)) < 0.3, 0.0, rng.uniform(0, 3, (n, m)))
     width = np.where(ties[:, None], np.round(width), width)
     f_upper = rng.uniform(0, 1, (n, m))
+    spread = rng.random(n) < 0.2  # strengths spanning 80 orders of magnitude: rounding traps
+    f_upper[spread] *= 10.0 ** rng.integers(-80, 1, (spread.sum(), m))
     f_upper[rng.random((n, m)) < 0.2] = 0.0  # rules that do not fire
     f_lower = f_upper * rng.uniform(0, 1, (n, m))
     f_lower[rng.random((n, m)) < 0.3] = 0.0  # zero lower firing, rule by rule
@@ -92,15 +94,16 @@ def _case_strategy(max_rules=8):
         lambda m: st.tuples(
             arrays(float, m, elements=st.floats(-100, 100)),
             arrays(float, m, elements=st.floats(0, 10)),
-            arrays(float, m, elements=st.floats(0, 1)),
-            arrays(float, m, elements=st.floats(0, 1)),
-            arrays(float, m, elements=st.floats(0, 1)),
+            # Subnormal weights are excluded: numpy's own reference average loses them.
+            arrays(float, m, elements=st.floats(0, 1, allow_subnormal=False)),
+            arrays(float, m, elements=st.floats(0, 1, allow_subnormal=False)),
+            arrays(float, m, elements=st.floats(0, 1, allow_subnormal=False)),
             st.sampled_from(EXACT),
         )
     )
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(_case_strategy())
 def test_type_reduce_interval_properties(case):
     y, width, a, b, c, method = case

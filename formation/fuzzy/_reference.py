@@ -4,6 +4,8 @@ pyit2fls and scikit-fuzzy are imported inside the functions, so the package neve
 them. Both builders read the same parameters as :func:`formation.fuzzy.paper_flc`.
 """
 
+import warnings
+
 import numpy as np
 
 from formation.fuzzy.paper import paper_parameters, paper_rules
@@ -103,7 +105,10 @@ def skfuzzy_controller(*, cache=False):
         x = np.asarray(x, dtype=float)
         for k, name in enumerate(rules.inputs):
             simulation.input[name] = x[..., k]
-        simulation.compute()
+        with warnings.catch_warnings():  # scikit-fuzzy 0.5 calls numpy in deprecated ways
+            warnings.simplefilter("ignore", DeprecationWarning)
+            warnings.filterwarnings("ignore", message="Input array is shape")
+            simulation.compute()
         return np.stack([np.asarray(simulation.output[n]) for n in rules.outputs], axis=-1)
 
     return evaluate

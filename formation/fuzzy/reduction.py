@@ -105,15 +105,26 @@ def type_reduce(y_left, y_right, f_lower, f_upper, *, method="km", fallback=np.n
     average ``y'``; find the switch point ``k`` with ``y_k <= y' <= y_{k+1}``; give the upper
     firing to rules ``1..k`` and the lower firing to the rest, giving ``y''``; repeat until
     ``y''`` equals ``y'``. EKM starts at ``k = round(M / 2.4)`` (``M / 1.7`` for ``yr``) and
-    updates the sums incrementally; EIASC moves the switch point one rule at a time from the
-    end. Each stops at the exact optimum: where ``y_k <= y <= y_{k+1}`` no single change of
-    firing lowers the average, and for a ratio of linear forms on a box that local test is
-    global [2]_.
+    stops when ``k`` repeats; EIASC moves the switch point one rule at a time from the end.
+    Each stops at the exact optimum: where ``y_k <= y <= y_{k+1}`` no single change of firing
+    lowers the average, and for a ratio of linear forms on a box that local test is global
+    [2]_. ``yr`` is computed as ``-yl`` of the mirrored problem (``-y``, rules reversed), which
+    is the published right-end iteration step for step.
 
-    Degenerate inputs are handled explicitly: ties and zero-width intervals need nothing
-    special (any tie order gives the same value); rules with ``f_upper = 0`` contribute to no
-    corner; the switch point is never placed before the first firing rule (after the last, for
-    ``yr``), which the exact iteration satisfies anyway, so no step divides by zero. The
+    Departures from the printed algorithms, none of which changes an exact result: EKM
+    recomputes its two sums at each move instead of updating them incrementally (vectorised
+    this costs nothing, and it avoids cancellation when firing strengths differ by many orders
+    of magnitude); KM and EKM decide the side of the rules next to the switch point from the
+    sign of ``sum_i (y_i - y_k) w_i`` rather than by comparing ``y_k`` with a rounded average
+    (rule ``k`` adds exactly 0 to it, so a rule that carries most of the weight and sits at the
+    average cannot hide the others), and they return the smallest average met (each one is
+    attained inside the box, so none is below ``yl``).
+
+    Degenerate inputs are handled explicitly. Ties and zero-width intervals need nothing
+    special: any tie order gives the same value, and a rule whose ``y`` equals the average
+    takes its lower firing. Rules with ``f_upper = 0`` contribute to no corner; the switch
+    point is never placed before the first firing rule (after the last, for ``yr``), which
+    the exact iteration satisfies anyway, so no step divides by zero. The
     firing strengths of each case are first divided by their largest value, which leaves the
     result unchanged and keeps tiny strengths from losing precision.
 
@@ -392,7 +403,7 @@ def karnik_mendel_trace(y_left, y_right, f_lower, f_upper):
     --------
     >>> t = karnik_mendel_trace([0.0, 1.0, 2.0], [0.0, 1.0, 2.0], [0.2, 0.2, 0.2], [1.0, 1.0, 1.0])
     >>> t.groupby("end")["switch_point"].apply(list).to_dict()
-    {'left': [2, 1, 1], 'right': [1, 2, 2]}
+    {'left': [1, 1], 'right': [2, 2]}
     >>> t.groupby("end")["y"].last().round(4).to_dict()
     {'left': 0.4286, 'right': 1.5714}
     """
@@ -405,9 +416,14 @@ def karnik_mendel_trace(y_left, y_right, f_lower, f_upper):
     if not np.any(f_upper > 0):
         raise ValueError("no rule fires: every `f_upper` is 0")
     rows = []
-    for end, y_in, step in (("left", y_left, _km_left), ("right", y_right, _km_right)):
+    m = y_left.shape[-1]
+    for end, y_in in (("left", y_left), ("right", y_right)):
         trace = []
-        step(*_sorted(y_in, f_lower, f_upper), trace=trace)
+        if end == "left":
+            _km_left(*_sorted(y_in, f_lower, f_upper), trace=trace)
+        else:  # computed on the mirror problem: translate back
+            _km_right(*_sorted(y_in, f_lower, f_upper), trace=trace)
+            trace = [(m - k, -y) for k, y in trace]
         rows += [
             {"end": end, "iteration": i, "y": float(y), "switch_point": int(k)}
             for i, (k, y) in enumerate(trace)
@@ -461,94 +477,90 @@ def _last_firing(f_upper):
     return m - 1 - np.argmax(f_upper[..., ::-1] > 0, axis=-1)
 
 
-def _km_left(y, f_lower, f_upper, trace=None):
-    """Karnik-Mendel for ``yl`` on sorted ``y``; ``k`` rules take the upper firing."""
+def _descend(y, f_lower, f_upper, weights, k_previous, trace=None):
+    """The Karnik-Mendel iteration for ``yl`` on sorted ``y``, from the firing ``weights``.
+
+    Repeats: find the switch point ``k`` of the current average (``y_k < y <= y_{k+1}``: the
+    rules below take the upper firing; a rule equal to the average takes the lower one, which
+    cannot move an average equal to its own ``y``), then the average of that pattern (Eq. 22).
+    It stops when ``k`` repeats, the exact test of Karnik and Mendel. Against rounding, the
+    side of the rules at the boundary is decided from ``sum_i (y_i - y_k) w_i``, the sign of
+    ``y - y_k`` to which rule ``k`` itself adds exactly 0: a dominant weight on a rule that
+    sits at the average cannot then hide the others. The smallest average seen is returned;
+    each is attained by a firing in the box, so none lies below the true ``yl``.
+    """
     m = y.shape[-1]
     position = np.arange(m)
-    k_min = _first_firing(f_upper) + 1
-    current = _weighted_average(y, 0.5 * (f_lower + f_upper))  # Eqs 20-21
-    k = np.maximum((y <= current[..., None]).sum(axis=-1), k_min)  # y_k <= y' <= y_{k+1}
-    if trace is not None:
-        trace.append((k, current))
-    for _ in range(m + 1):  # KM converges in at most M iterations
-        new = _weighted_average(y, np.where(position < k[..., None], f_upper, f_lower))  # Eq 22
-        k_new = np.maximum((y <= new[..., None]).sum(axis=-1), k_min)
+    k_min = _first_firing(f_upper) + 1  # never leave the first firing rule on its lower firing
+    current = _weighted_average(y, weights)
+    best, done = current, np.zeros(np.shape(current), dtype=bool)
+    for _ in range(m + 2):  # KM converges in at most M iterations [3]
+        k = _switch_point(y, weights, current)
+        k = np.maximum(k, k_min)
+        done = done | (k == k_previous)
         if trace is not None:
-            trace.append((k_new, new))
-        converged = k_new == k
-        current, k = new, k_new
-        if np.all(converged):
+            trace.append((k, current))
+        if np.all(done):
             break
-    return current
+        weights = np.where(position < k[..., None], f_upper, f_lower)
+        new = _weighted_average(y, weights)
+        best = np.where(done, best, np.minimum(best, new))
+        current, k_previous = new, k
+    return best
+
+
+def _switch_point(y, weights, current):
+    """Number of rules strictly below the weighted average, boundary rules checked exactly."""
+    m = y.shape[-1]
+    k = (y < current[..., None]).sum(axis=-1)
+
+    def below(j):  # is rule j strictly below the average? sign of sum_i (y_i - y_j) w_i
+        yj = np.take_along_axis(y, np.clip(j, 0, m - 1)[..., None], axis=-1)
+        return ((y - yj) * weights).sum(axis=-1) > 0
+
+    for _ in range(m):  # rounding misplaces at most the rules within rounding of the average
+        down = (k > 0) & ~below(k - 1)
+        up = (k < m) & below(k)
+        if not np.any(down | up):
+            break
+        k = k - down + (up & ~down)
+    return k
+
+
+def _reflected(y, f_lower, f_upper):
+    """The mirror problem: ``yr`` of ``y`` is ``-yl`` of ``-y``, rules in reversed order."""
+    return -y[..., ::-1], f_lower[..., ::-1], f_upper[..., ::-1]
+
+
+def _km_left(y, f_lower, f_upper, trace=None):
+    """Karnik-Mendel (Eqs 20-22) for ``yl``: start from the midpoint firing."""
+    return _descend(y, f_lower, f_upper, 0.5 * (f_lower + f_upper), -1, trace)  # Eqs 20-21
 
 
 def _km_right(y, f_lower, f_upper, trace=None):
-    """Karnik-Mendel for ``yr`` on sorted ``y``; ``k`` rules take the lower firing."""
-    m = y.shape[-1]
-    position = np.arange(m)
-    k_max = _last_firing(f_upper)
-    current = _weighted_average(y, 0.5 * (f_lower + f_upper))
-    k = np.minimum((y < current[..., None]).sum(axis=-1), k_max)
-    if trace is not None:
-        trace.append((k, current))
-    for _ in range(m + 1):
-        new = _weighted_average(y, np.where(position < k[..., None], f_lower, f_upper))
-        k_new = np.minimum((y < new[..., None]).sum(axis=-1), k_max)
-        if trace is not None:
-            trace.append((k_new, new))
-        converged = k_new == k
-        current, k = new, k_new
-        if np.all(converged):
-            break
-    return current
+    """Karnik-Mendel for ``yr``, the mirror image of ``yl`` step for step."""
+    return -_km_left(*_reflected(y, f_lower, f_upper), trace)
+
+
+def _ekm_start(y, f_lower, f_upper, k):
+    k = np.maximum(k, _first_firing(f_upper) + 1)
+    return np.where(np.arange(y.shape[-1]) < k[..., None], f_upper, f_lower), k
 
 
 def _ekm_left(y, f_lower, f_upper):
-    """Enhanced KM (Wu and Mendel 2009, Table II) for ``yl`` on sorted ``y``."""
+    """Enhanced KM (Wu and Mendel 2009) for ``yl``: start at ``k = round(M / 2.4)``."""
     m = y.shape[-1]
-    position = np.arange(m)
-    delta = f_upper - f_lower
-    k_min = _first_firing(f_upper) + 1
-    k = np.maximum(np.clip(math.floor(m / 2.4 + 0.5), 1, m), k_min)  # start near the optimum
-    w = np.where(position < k[..., None], f_upper, f_lower)
-    a, b = (y * w).sum(axis=-1), w.sum(axis=-1)
-    current = a / b
-    for _ in range(m + 1):
-        k_new = np.maximum((y <= current[..., None]).sum(axis=-1), k_min)
-        if np.all(k_new == k):
-            break
-        s = np.sign(k_new - k)
-        band = (position >= np.minimum(k, k_new)[..., None]) & (
-            position < np.maximum(k, k_new)[..., None]
-        )
-        a = a + s * (y * delta * band).sum(axis=-1)  # only the rules between k and k' change
-        b = b + s * (delta * band).sum(axis=-1)
-        current, k = a / b, k_new
-    return current
+    start, k = _ekm_start(y, f_lower, f_upper, np.clip(math.floor(m / 2.4 + 0.5), 1, m))
+    return _descend(y, f_lower, f_upper, start, k)
 
 
 def _ekm_right(y, f_lower, f_upper):
-    """Enhanced KM (Wu and Mendel 2009, Table II) for ``yr`` on sorted ``y``."""
+    """Enhanced KM for ``yr``: ``round(M / 1.7)`` leading rules on their lower firing."""
     m = y.shape[-1]
-    position = np.arange(m)
-    delta = f_upper - f_lower
-    k_max = _last_firing(f_upper)
-    k = np.minimum(np.clip(math.floor(m / 1.7 + 0.5), 0, m - 1), k_max)
-    w = np.where(position < k[..., None], f_lower, f_upper)
-    a, b = (y * w).sum(axis=-1), w.sum(axis=-1)
-    current = a / b
-    for _ in range(m + 1):
-        k_new = np.minimum((y < current[..., None]).sum(axis=-1), k_max)
-        if np.all(k_new == k):
-            break
-        s = np.sign(k_new - k)
-        band = (position >= np.minimum(k, k_new)[..., None]) & (
-            position < np.maximum(k, k_new)[..., None]
-        )
-        a = a - s * (y * delta * band).sum(axis=-1)
-        b = b - s * (delta * band).sum(axis=-1)
-        current, k = a / b, k_new
-    return current
+    z, f_lower, f_upper = _reflected(y, f_lower, f_upper)
+    k_right = np.clip(math.floor(m / 1.7 + 0.5), 0, m - 1)
+    start, k = _ekm_start(z, f_lower, f_upper, np.asarray(m - k_right))
+    return -_descend(z, f_lower, f_upper, start, k)
 
 
 def _eiasc_left(y, f_lower, f_upper):
