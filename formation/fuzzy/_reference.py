@@ -103,11 +103,11 @@ def skfuzzy_controller(*, cache=False):
 
     def evaluate(x):
         x = np.asarray(x, dtype=float)
-        for k, name in enumerate(rules.inputs):
-            simulation.input[name] = x[..., k]
         with warnings.catch_warnings():  # scikit-fuzzy 0.5 calls numpy in deprecated ways
             warnings.simplefilter("ignore", DeprecationWarning)
             warnings.filterwarnings("ignore", message="Input array is shape")
+            for k, name in enumerate(rules.inputs):
+                simulation.input[name] = x[..., k]
             simulation.compute()
         return np.stack([np.asarray(simulation.output[n]) for n in rules.outputs], axis=-1)
 
