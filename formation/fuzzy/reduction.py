@@ -583,22 +583,8 @@ def _eiasc_left(y, f_lower, f_upper):
 
 
 def _eiasc_right(y, f_lower, f_upper):
-    """EIASC (Wu and Nie 2011) for ``yr``: raise the rules to the upper firing from the right."""
-    m = y.shape[-1]
-    delta = f_upper - f_lower
-    a, b = (y * f_lower).sum(axis=-1), f_lower.sum(axis=-1)
-    result = np.full(a.shape, np.nan)
-    done = np.zeros(a.shape, dtype=bool)
-    for i in range(m - 1, -1, -1):
-        a = a + np.where(done, 0.0, y[..., i] * delta[..., i])
-        b = b + np.where(done, 0.0, delta[..., i])
-        current = _divide(a, b, np.nan)
-        stop = ~done & ((i == 0) | (current >= y[..., max(i - 1, 0)]))
-        result = np.where(stop, current, result)
-        done |= stop
-        if np.all(done):
-            break
-    return result
+    """EIASC for ``yr``, from the right: the mirror image of ``yl`` step for step."""
+    return -_eiasc_left(*_reflected(y, f_lower, f_upper))
 
 
 def _switch_left(y, f_lower, f_upper):
@@ -609,10 +595,8 @@ def _switch_left(y, f_lower, f_upper):
 
 
 def _switch_right(y, f_lower, f_upper):
-    """Evaluate all ``M + 1`` switch points for ``yr`` on sorted ``y``; keep the largest."""
-    num = _prefix(y * f_lower) + _suffix(y * f_upper)
-    den = _prefix(f_lower) + _suffix(f_upper)
-    return _divide(num, den, -np.inf).max(axis=-1)
+    """All switch points for ``yr``: the mirror image of ``yl``."""
+    return -_switch_left(*_reflected(y, f_lower, f_upper))
 
 
 def _prefix(v):

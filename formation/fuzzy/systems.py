@@ -360,10 +360,12 @@ class _Antecedents:
                 exponents = d @ self.incidence
             else:
                 exponents = np.take(d, self.gather, axis=-1).max(axis=-1)
-            if normalised:
+            if normalised:  # exp(min - e): the strongest rule fires with 1
                 upper = exponents[..., (self.blocks - 1) * self.n_rules :]
-                exponents -= upper.min(axis=-1, keepdims=True)
-            return np.exp(-exponents)
+                np.subtract(upper.min(axis=-1, keepdims=True), exponents, out=exponents)
+            else:
+                np.negative(exponents, out=exponents)
+            return np.exp(exponents, out=exponents)
         grades = self.grades(x)
         gathered = np.take(grades, self.gather, axis=-1)
         f = gathered.prod(axis=-1) if self.t_norm == "product" else gathered.min(axis=-1)
@@ -631,9 +633,14 @@ class IT2System(_RuleSystem):
         with np.errstate(divide="ignore", invalid="ignore"):
             ratios = sums[..., :half] / sums[..., half:]  # 0/0 = NaN where a pattern fires nothing
         n_sides = half // self._n_candidates
-        best = ratios[..., :n_sides].copy()
-        for k in range(1, self._n_candidates):  # fmin skips the NaN of empty patterns
-            np.fmin(best, ratios[..., k * n_sides : (k + 1) * n_sides], out=best)
+        # The smallest ratio per side; fmin skips the NaN of patterns that fire nothing. One
+        # reduction is quickest for a single input, slices for a batch.
+        if ratios.ndim == 1:
+            best = np.fmin.reduce(ratios.reshape(self._n_candidates, n_sides), axis=0)
+        else:
+            best = ratios[..., :n_sides].copy()
+            for k in range(1, self._n_candidates):
+                np.fmin(best, ratios[..., k * n_sides : (k + 1) * n_sides], out=best)
         return np.where(np.isnan(best), self._fallback_sides, best)
 
     def intervals(self, x, *, out_of_domain="raise"):
