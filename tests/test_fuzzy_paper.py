@@ -41,7 +41,7 @@ def test_27_rule_base_reproduces_table1_at_the_near_far_corners():
 
 
 def _principle(left, front, right):
-    """The design principle of the 27-rule base, as written in the errata (F9)."""
+    """The design principle of the 27-rule base, as written in the errata (F10)."""
     level = {"N": 0, "M": 1, "F": 2}
     lv, fv, rv = level[left], level[front], level[right]
     s = lv + fv + rv

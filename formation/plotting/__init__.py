@@ -4,4 +4,6 @@ One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported 
 function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
-__all__: list[str] = []
+from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
+
+__all__: list[str] = ["plot_control_surface", "plot_firing_boxes", "plot_fuzzy_variable"]

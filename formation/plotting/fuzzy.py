@@ -1,0 +1,154 @@
+"""Plots of fuzzy sets, rule firing and control surfaces (Figs 3-4 of [1]_).
+
+References
+----------
+.. [1] B. Tutuko, S. Nurmaini, Saparudin, G. F. Fitriana, "Enhancement of Non-Holonomic
+   Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
+"""
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Rectangle
+
+__all__ = ["plot_control_surface", "plot_firing_boxes", "plot_fuzzy_variable"]
+
+#: Line colours of the paper's Fig. 3(b): upper MFs red, lower MFs blue.
+UPPER_COLOUR, LOWER_COLOUR = "tab:red", "tab:blue"
+
+
+def _axes(ax):
+    return plt.subplots()[1] if ax is None else ax
+
+
+def plot_fuzzy_variable(variable, *, ax=None, n=601):
+    """Draw the terms of a variable: type-1 MFs as lines, IT2 sets with their FOU shaded.
+
+    Parameters
+    ----------
+    variable : InputVariable or OutputVariable
+        The variable; its domain is the x-axis.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; a new figure when omitted.
+    n : int, default 601
+        Points on the domain.
+
+    Returns
+    -------
+    list of matplotlib artists
+        The lines, shaded areas and labels drawn.
+
+    Notes
+    -----
+    Interval type-2 sets are drawn as in Fig. 3(b) of [1]_: the footprint of uncertainty
+    shaded, the upper MF in red and the lower MF in blue.
+
+    Examples
+    --------
+    >>> from formation.fuzzy import paper_flc
+    >>> artists = plot_fuzzy_variable(paper_flc("it2").inputs[0])
+    >>> len(artists)
+    8
+    """
+    ax = _axes(ax)
+    x = np.linspace(*variable.domain, n)
+    drawn = []
+    for term, fuzzy_set in variable.terms.items():
+        lower, upper = fuzzy_set.lower(x), fuzzy_set.upper(x)
+        if fuzzy_set.is_type2:
+            drawn.append(ax.fill_between(x, lower, upper, color="0.7", alpha=0.5, lw=0))
+            drawn += ax.plot(x, upper, color=UPPER_COLOUR, lw=1.5)
+            drawn += ax.plot(x, lower, color=LOWER_COLOUR, lw=1.5)
+        else:
+            drawn += ax.plot(x, upper, color="k", lw=1.5)
+        peak = x[np.argmax(upper)]
+        drawn.append(ax.annotate(term, (peak, 1.02), ha="center", va="bottom"))
+    ax.set_xlim(*variable.domain)
+    ax.set_ylim(0.0, 1.12)
+    unit = f" ({variable.unit})" if variable.unit else ""
+    ax.set_xlabel(f"{variable.name}{unit}")
+    ax.set_ylabel("membership grade")
+    return drawn
+
+
+def plot_firing_boxes(y_left, y_right, f_lower, f_upper, *, interval=None, labels=None, ax=None):
+    """Draw each rule as the box ``[y_left, y_right] x [f_lower, f_upper]`` it contributes.
+
+    Parameters
+    ----------
+    y_left, y_right : (M,) array_like
+        Each rule's consequent centroid interval.
+    f_lower, f_upper : (M,) array_like
+        Each rule's firing interval.
+    interval : (float, float), optional
+        A type-reduced interval ``[yl, yr]`` to mark with vertical lines.
+    labels : sequence of str, optional
+        A label per rule, written beside its box.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; a new figure when omitted.
+
+    Returns
+    -------
+    list of matplotlib artists
+
+    Examples
+    --------
+    >>> artists = plot_firing_boxes([0.0, 1.0], [0.2, 1.3], [0.1, 0.3], [0.4, 0.6])
+    >>> len(artists)
+    2
+    """
+    ax = _axes(ax)
+    drawn = []
+    y_left, y_right = np.asarray(y_left, float), np.asarray(y_right, float)
+    f_lower, f_upper = np.asarray(f_lower, float), np.asarray(f_upper, float)
+    width = max(float(np.ptp(np.concatenate([y_left, y_right]))), 1e-9)
+    for i in range(len(y_left)):
+        w = max(y_right[i] - y_left[i], 0.004 * width)  # keep zero-width intervals visible
+        box = Rectangle((y_left[i], f_lower[i]), w, f_upper[i] - f_lower[i], alpha=0.35)
+        drawn.append(ax.add_patch(box))
+        if labels is not None:
+            drawn.append(ax.annotate(labels[i], (y_left[i] + w, f_upper[i]), fontsize=8))
+    if interval is not None:
+        for end, name in zip(interval, ("$y_l$", "$y_r$"), strict=True):
+            drawn.append(ax.axvline(end, color="k", ls="--", lw=1))
+            drawn.append(ax.annotate(name, (end, 1.0), xycoords=("data", "axes fraction")))
+    low = min([float(y_left.min()), *(interval or ())])
+    high = max([float(y_right.max()), *(interval or ())])
+    ax.set_xlim(low - 0.05 * width, high + 0.05 * width)
+    ax.set_ylim(0.0, 1.1 * max(float(f_upper.max()), 1e-12))
+    ax.set_xlabel("consequent centroid")
+    ax.set_ylabel("firing strength")
+    return drawn
+
+
+def plot_control_surface(u, v, z, *, ax=None, levels=21, cmap="viridis", vmin=None, vmax=None):
+    """Draw a control surface ``z(u, v)`` as filled contours.
+
+    Parameters
+    ----------
+    u, v : (n,) array_like
+        The two swept inputs (see :func:`formation.fuzzy.control_surface`).
+    z : (n, n) array_like
+        The output, ``z[i, j]`` at ``(u[j], v[i])``.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; a new figure when omitted.
+    levels : int or array_like, default 21
+        Contour levels.
+    cmap : str, default "viridis"
+        Colour map.
+    vmin, vmax : float, optional
+        Colour limits, to share a scale between panels.
+
+    Returns
+    -------
+    matplotlib.contour.QuadContourSet
+        The contours, for a colour bar.
+
+    Examples
+    --------
+    >>> u = v = np.linspace(0.0, 1.0, 5)
+    >>> cs = plot_control_surface(u, v, np.add.outer(v, u))
+    >>> type(cs).__name__
+    'QuadContourSet'
+    """
+    ax = _axes(ax)
+    return ax.contourf(u, v, z, levels=levels, cmap=cmap, vmin=vmin, vmax=vmax)
