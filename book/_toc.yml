@@ -5,6 +5,7 @@ parts:
   - caption: The reproduction
     chapters:
       - file: notebooks/00_setting
+      - file: notebooks/02_fuzzy
   - caption: Accounting
     chapters:
       - file: book/scorecard
