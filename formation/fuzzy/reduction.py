@@ -683,6 +683,7 @@ def _checked(names, arrays):
     ):
         if np.any(bad):
             where = first_bad(bad)
-            got = ", ".join(f"{n}={a[where]}" for n, a in zip(names, arrays, strict=True))
+            named = dict(zip(names, arrays, strict=True))  # centroid passes `x` twice
+            got = ", ".join(f"{n}={a[where]}" for n, a in named.items())
             raise ValueError(f"{message}, got {got} at index {where}")
     return [np.asarray(a, dtype=float) for a in arrays]
