@@ -239,3 +239,18 @@ def test_midpoint_is_eq_23():
 def test_type_reduce_rejects_bad_input(args, kwargs, match):
     with pytest.raises(ValueError, match=match):
         type_reduce(*args, **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("args", "kwargs", "match"),
+    [
+        (([0.0, 1.0], [0.5, 0.5], [0.4, 0.6]), {}, "`lower` must not exceed `upper`"),
+        (([0.0, np.nan], [0.1, 0.1], [0.4, 0.6]), {}, "`x` must be finite"),
+        (([0.0, 1.0], [0.1, 0.1], [0.4, 0.6, 0.7]), {}, "broadcast"),
+        (([0.0, 1.0], [0.1, 0.1], [0.4, 0.6]), {"method": "exhaustive"}, "`method`"),
+    ],
+    ids=["lower-above-upper", "nan", "shapes", "method"],
+)
+def test_centroid_rejects_bad_input(args, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        centroid(*args, **kwargs)
