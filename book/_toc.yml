@@ -6,6 +6,7 @@ parts:
     chapters:
       - file: notebooks/00_setting
       - file: notebooks/01_kinematics
+      - file: notebooks/02_fuzzy
   - caption: Accounting
     chapters:
       - file: book/scorecard

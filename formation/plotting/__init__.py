@@ -4,6 +4,14 @@ One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported 
 function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
+from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 
-__all__: list[str] = ["draw_robot", "plot_formation_geometry", "plot_paths"]
+__all__: list[str] = [
+    "draw_robot",
+    "plot_control_surface",
+    "plot_firing_boxes",
+    "plot_formation_geometry",
+    "plot_fuzzy_variable",
+    "plot_paths",
+]
