@@ -1,0 +1,307 @@
+"""The paper's range sensors: layout, noise-free readings and noise, bias and dropout models.
+
+Section 4 of [1]_: "three locations for the ultrasonic sensor at the front, left and right of
+the mobile robot and each of sensor is separated by 30 degrees"; the longest reading is 300 px,
+and "if the nearest obstacle is more than 300 pixels, the sensor will return a value of 300".
+
+Conventions of this package:
+
+- order ``(left, front, right)`` at ``(+30, 0, -30)`` degrees from the heading;
+- a reading is measured from the robot's rim, where the sensor sits, along the sensor's
+  direction: 0 means contact, and ``min(distance, 300)`` is returned, so the sensor's reach
+  from the robot's centre is ``radius + 300`` px;
+- sensors see the world's walls and obstacles and the other robots (discs);
+- noise, bias and dropout are all off by default. A *dropped* reading is marked invalid in a
+  separate mask and its value set to the maximum range (never NaN), so a controller that
+  ignores the mask sees "nothing nearer"; one that reads the mask can tell the two apart.
+
+References
+----------
+.. [1] B. Tutuko, S. Nurmaini, Saparudin, G. F. Fitriana, "Enhancement of Non-Holonomic
+   Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from formation import constants
+from formation.world import _cast, _compile
+
+__all__ = [
+    "SENSOR_NAMES",
+    "SensorModel",
+    "corrupt_ranges",
+    "draw_sensor_noise",
+    "read_ranges",
+    "sensor_directions",
+]
+
+#: Names of the three readings, in output order.
+SENSOR_NAMES: tuple[str, str, str] = ("left", "front", "right")
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    """Range-sensor layout and error model.
+
+    Parameters
+    ----------
+    angles : tuple of float
+        Sensor directions relative to the heading, rad; the paper's ``(+30, 0, -30)`` degrees
+        for (left, front, right).
+    max_range : float
+        Longest reading, px (the paper: 300), measured from the rim.
+    noise_sigma : float
+        Standard deviation of additive Gaussian noise on a reading with an echo, px, >= 0.
+    bias : float
+        Constant offset added to a reading with an echo, px.
+    dropout_prob : float
+        Probability that a reading is dropped, in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        On a negative or non-finite sigma, a dropout probability outside [0, 1], a
+        non-positive range or a non-finite bias or angle.
+
+    Examples
+    --------
+    >>> s = SensorModel()
+    >>> [round(math.degrees(a)) for a in s.angles], s.max_range
+    ([30, 0, -30], 300.0)
+    """
+
+    angles: tuple[float, ...] = (constants.SENSOR_SPACING_RAD, 0.0, -constants.SENSOR_SPACING_RAD)
+    max_range: float = constants.SENSOR_MAX_RANGE_PX
+    noise_sigma: float = 0.0
+    bias: float = 0.0
+    dropout_prob: float = 0.0
+
+    def __post_init__(self):
+        angles = tuple(float(a) for a in self.angles)
+        if not angles or not all(math.isfinite(a) for a in angles):
+            raise ValueError(f"`angles` must be a non-empty tuple of finite angles, got {angles}")
+        object.__setattr__(self, "angles", angles)
+        if not (math.isfinite(self.max_range) and self.max_range > 0):
+            raise ValueError(f"`max_range` must be finite and positive, got {self.max_range}")
+        if not (math.isfinite(self.noise_sigma) and self.noise_sigma >= 0):
+            raise ValueError(
+                f"`noise_sigma` must be finite and non-negative, got {self.noise_sigma}"
+            )
+        if not math.isfinite(self.bias):
+            raise ValueError(f"`bias` must be finite, got {self.bias}")
+        if not (0.0 <= self.dropout_prob <= 1.0):
+            raise ValueError(f"`dropout_prob` must be in [0, 1], got {self.dropout_prob}")
+
+    @property
+    def noisy(self) -> bool:
+        """Whether any error model is switched on."""
+        return self.noise_sigma > 0 or self.bias != 0 or self.dropout_prob > 0
+
+
+def sensor_directions(poses, *, sensor=SensorModel()):
+    """Return the unit direction of every sensor of every robot.
+
+    Parameters
+    ----------
+    poses : (..., 3) array_like
+        Robot poses ``(x, y, theta)``.
+    sensor : SensorModel
+        The layout.
+
+    Returns
+    -------
+    ndarray, shape (..., n_sensors, 2)
+        ``(cos(theta + alpha), sin(theta + alpha))`` for each sensor angle ``alpha``.
+
+    Examples
+    --------
+    >>> sensor_directions([0.0, 0.0, 0.0]).round(3).tolist()
+    [[0.866, 0.5], [1.0, 0.0], [0.866, -0.5]]
+    """
+    poses = np.asarray(poses, dtype=float)
+    ang = poses[..., 2, None] + np.asarray(sensor.angles)
+    return np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+
+
+def _robot_hits(xy, present, dx, dy, radius):
+    """Distance from each robot's centre along its rays to the other robots' discs.
+
+    xy (R, N, 2), present (R, N), dx/dy (R, N, K) -> (R, N, K); self and absent robots never hit.
+    """
+    n = xy.shape[1]
+    rx = xy[:, None, None, :, 0] - xy[:, :, None, None, 0]  # (R, N_i, 1, N_j)
+    ry = xy[:, None, None, :, 1] - xy[:, :, None, None, 1]
+    b = rx * dx[..., None]
+    b += ry * dy[..., None]
+    cc = rx * rx + ry * ry - radius * radius
+    with np.errstate(invalid="ignore"):
+        t = b - np.sqrt(b * b - cc)
+    ok = t >= 0
+    ok &= ~np.eye(n, dtype=bool)[None, :, None, :]
+    ok &= present[:, None, None, :]
+    t[~ok] = np.inf
+    return t.min(axis=-1)
+
+
+def _ranges(geometry, cast, xy, theta, present, *, sensor, radius):
+    """Noise-free readings (R, N, K) from compiled geometry; ``cast`` is the casting kernel."""
+    r, n = theta.shape
+    ang = theta[..., None] + np.asarray(sensor.angles)  # (R, N, K)
+    dx, dy = np.cos(ang), np.sin(ang)
+    k = ang.shape[-1]
+    px = np.broadcast_to(xy[:, :, None, 0], ang.shape).reshape(r, n * k)
+    py = np.broadcast_to(xy[:, :, None, 1], ang.shape).reshape(r, n * k)
+    if geometry.xmin.shape[0] == 1:  # one world: a single flat batch of rays
+        t = cast(geometry, px.reshape(1, -1), py.reshape(1, -1), dx.reshape(1, -1),
+                 dy.reshape(1, -1))  # fmt: skip
+    else:
+        t = cast(geometry, px, py, dx.reshape(r, -1), dy.reshape(r, -1))
+    t = np.minimum(t.reshape(r, n, k), _robot_hits(xy, present, dx, dy, radius))
+    return np.clip(t - radius, 0.0, sensor.max_range)
+
+
+def read_ranges(world, poses, *, sensor=SensorModel(), radius=constants.ROBOT_RADIUS_PX,
+                present=None):  # fmt: skip
+    """Return noise-free range readings of robots in a world; robots see each other.
+
+    Parameters
+    ----------
+    world : formation.world.World
+        The world.
+    poses : (..., N, 3) array_like
+        Poses of N robots sharing the world (each batch entry is a separate scene).
+    sensor : SensorModel
+        Layout and range (its error model is ignored here: see :func:`corrupt_ranges`).
+    radius : float
+        Robot radius, px; readings start on the rim.
+    present : (..., N) array_like of bool, optional
+        Robots that exist (a robot that has disappeared is not seen); all by default.
+
+    Returns
+    -------
+    ndarray, shape (..., N, n_sensors)
+        Readings in ``[0, max_range]`` px, in the order of ``sensor.angles``.
+
+    Notes
+    -----
+    Each ray starts at the robot's centre; its first hit ``t`` (see
+    :func:`formation.world.ray_cast`) gives the reading ``clip(t - radius, 0, max_range)``: the
+    distance from the rim, where the sensor sits.
+
+    Examples
+    --------
+    >>> from formation.world import load_world
+    >>> w = load_world("open")
+    >>> read_ranges(w, [[100.0, 300.0, np.pi / 2]]).round(2).tolist()
+    [[[116.11, 132.5, 300.0]]]
+    """
+    poses = np.asarray(poses, dtype=float)
+    if poses.ndim < 2 or poses.shape[-1] != 3:
+        raise ValueError(f"`poses` must have shape (..., N, 3), got shape {poses.shape}")
+    batch, n = poses.shape[:-2], poses.shape[-2]
+    flat = poses.reshape(-1, n, 3)
+    pres = np.ones(flat.shape[:2], dtype=bool) if present is None else (
+        np.broadcast_to(np.asarray(present, dtype=bool), poses.shape[:-1]).reshape(-1, n)
+    )  # fmt: skip
+    out = _ranges(_compile([world]), _cast, flat[..., :2], flat[..., 2], pres, sensor=sensor,
+                  radius=radius)  # fmt: skip
+    return out.reshape(*batch, n, len(sensor.angles))
+
+
+def draw_sensor_noise(rng: np.random.Generator, shape, *, sensor: SensorModel):
+    """Draw the random numbers a sensor model needs, in a fixed order.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The only source of randomness.
+    shape : tuple of int
+        Shape of the readings to corrupt.
+    sensor : SensorModel
+        Which error terms are on.
+
+    Returns
+    -------
+    gauss : ndarray or None
+        Standard normal draws of ``shape`` when ``noise_sigma > 0``, else None.
+    uniform : ndarray or None
+        Uniform [0, 1) draws of ``shape`` when ``dropout_prob > 0``, else None.
+
+    Examples
+    --------
+    >>> g, u = draw_sensor_noise(np.random.default_rng(0), (2, 3), sensor=SensorModel())
+    >>> g is None and u is None
+    True
+    """
+    gauss = rng.standard_normal(shape) if sensor.noise_sigma > 0 else None
+    uniform = rng.random(shape) if sensor.dropout_prob > 0 else None
+    return gauss, uniform
+
+
+def corrupt_ranges(ranges, gauss=None, uniform=None, *, sensor: SensorModel):
+    """Apply bias, noise and dropout to noise-free readings.
+
+    Parameters
+    ----------
+    ranges : array_like
+        Noise-free readings in ``[0, max_range]``, px.
+    gauss : array_like, optional
+        Standard normal draws, same shape; needed when ``sensor.noise_sigma > 0``.
+    uniform : array_like, optional
+        Uniform [0, 1) draws, same shape; needed when ``sensor.dropout_prob > 0``.
+    sensor : SensorModel
+        The error model.
+
+    Returns
+    -------
+    readings : ndarray
+        Corrupted readings in ``[0, max_range]``.
+    valid : ndarray of bool
+        False where the reading was dropped (its value is then ``max_range``).
+
+    Raises
+    ------
+    ValueError
+        If a draw that the model needs is missing or has the wrong shape.
+
+    Notes
+    -----
+    A reading with an echo (``r < max_range``) becomes
+    ``clip(r + bias + noise_sigma * gauss, 0, max_range)``: a physical sensor cannot report a
+    negative distance nor one beyond its reach. A reading without echo stays at
+    ``max_range`` (no echo, nothing to be biased). Then each reading is dropped independently
+    with probability ``dropout_prob`` (``uniform < dropout_prob``).
+
+    Examples
+    --------
+    >>> s = SensorModel(bias=2.0, dropout_prob=0.5)
+    >>> r, ok = corrupt_ranges([100.0, 300.0], uniform=[0.9, 0.1], sensor=s)
+    >>> r.tolist(), ok.tolist()
+    ([102.0, 300.0], [True, False])
+    """
+    ranges = np.asarray(ranges, dtype=float)
+    echo = ranges < sensor.max_range
+    out = ranges.copy()
+    if sensor.bias != 0 or sensor.noise_sigma > 0:
+        noisy = ranges + sensor.bias
+        if sensor.noise_sigma > 0:
+            if gauss is None or np.shape(gauss) != ranges.shape:
+                raise ValueError(
+                    f"`gauss` must have the readings' shape {ranges.shape}, "
+                    f"got {None if gauss is None else np.shape(gauss)}"
+                )
+            noisy += sensor.noise_sigma * np.asarray(gauss, dtype=float)
+        out = np.where(echo, np.clip(noisy, 0.0, sensor.max_range), sensor.max_range)
+    valid = np.ones(ranges.shape, dtype=bool)
+    if sensor.dropout_prob > 0:
+        if uniform is None or np.shape(uniform) != ranges.shape:
+            raise ValueError(
+                f"`uniform` must have the readings' shape {ranges.shape}, "
+                f"got {None if uniform is None else np.shape(uniform)}"
+            )
+        valid = ~(np.asarray(uniform) < sensor.dropout_prob)
+        out = np.where(valid, out, sensor.max_range)
+    return out, valid
