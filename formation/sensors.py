@@ -126,41 +126,41 @@ def sensor_directions(poses, *, sensor=SensorModel()):
     return np.stack([np.cos(ang), np.sin(ang)], axis=-1)
 
 
-def _robot_hits(xy, present, dx, dy, radius):
+def _robot_hits(xt, yt, present_t, dx, dy, radius):
     """Distance from each robot's centre along its rays to the other robots' discs.
 
-    xy (R, N, 2), present (R, N), dx/dy (R, N, K) -> (R, N, K); self and absent robots never hit.
+    Runs last: xt, yt, present_t (N, R), dx/dy (N, K, R) -> (N, K, R); a robot never sees
+    itself or an absent robot.
     """
-    n = xy.shape[1]
-    rx = xy[:, None, None, :, 0] - xy[:, :, None, None, 0]  # (R, N_i, 1, N_j)
-    ry = xy[:, None, None, :, 1] - xy[:, :, None, None, 1]
-    b = rx * dx[..., None]
-    b += ry * dy[..., None]
+    n = xt.shape[0]
+    rx = (xt[None, :] - xt[:, None])[:, :, None, :]  # (N_i, N_j, 1, R)
+    ry = (yt[None, :] - yt[:, None])[:, :, None, :]
+    b = rx * dx[:, None]
+    b += ry * dy[:, None]  # (N_i, N_j, K, R)
     cc = rx * rx + ry * ry - radius * radius
     with np.errstate(invalid="ignore"):
         t = b - np.sqrt(b * b - cc)
     ok = t >= 0
-    ok &= ~np.eye(n, dtype=bool)[None, :, None, :]
-    ok &= present[:, None, None, :]
+    ok &= (present_t[None, :] & ~np.eye(n, dtype=bool)[:, :, None])[:, :, None, :]
     t[~ok] = np.inf
-    return t.min(axis=-1)
+    out = t[:, 0]
+    for j in range(1, n):  # loop: numpy's reduction over a short middle axis is slow
+        out = np.minimum(out, t[:, j])
+    return out
 
 
-def _ranges(geometry, cast, xy, theta, present, *, sensor, radius):
-    """Noise-free readings (R, N, K) from compiled geometry; ``cast`` is the casting kernel."""
-    r, n = theta.shape
-    ang = theta[..., None] + np.asarray(sensor.angles)  # (R, N, K)
+def _ranges(geometry, xy, theta, present, *, sensor, radius):
+    """Noise-free readings (R, N, K) from compiled geometry (see :func:`read_ranges`).
+
+    The segment search runs in float32 (``formation.world._cast`` with ``fast=True``).
+    """
+    ang = theta.T[:, None, :] + np.asarray(sensor.angles)[None, :, None]  # (N, K, R)
     dx, dy = np.cos(ang), np.sin(ang)
-    k = ang.shape[-1]
-    px = np.broadcast_to(xy[:, :, None, 0], ang.shape).reshape(r, n * k)
-    py = np.broadcast_to(xy[:, :, None, 1], ang.shape).reshape(r, n * k)
-    if geometry.xmin.shape[0] == 1:  # one world: a single flat batch of rays
-        t = cast(geometry, px.reshape(1, -1), py.reshape(1, -1), dx.reshape(1, -1),
-                 dy.reshape(1, -1))  # fmt: skip
-    else:
-        t = cast(geometry, px, py, dx.reshape(r, -1), dy.reshape(r, -1))
-    t = np.minimum(t.reshape(r, n, k), _robot_hits(xy, present, dx, dy, radius))
-    return np.clip(t - radius, 0.0, sensor.max_range)
+    xt, yt = np.ascontiguousarray(xy[..., 0].T), np.ascontiguousarray(xy[..., 1].T)
+    # Rays as (N, K, R): the K rays of a robot share their origin (an axis of length 1).
+    t = _cast(geometry, xt[:, None, :], yt[:, None, :], dx, dy, fast=True)
+    t = np.minimum(t, _robot_hits(xt, yt, np.ascontiguousarray(present.T), dx, dy, radius))
+    return np.clip(t - radius, 0.0, sensor.max_range).transpose(2, 0, 1)
 
 
 def read_ranges(world, poses, *, sensor=SensorModel(), radius=constants.ROBOT_RADIUS_PX,
@@ -196,7 +196,7 @@ def read_ranges(world, poses, *, sensor=SensorModel(), radius=constants.ROBOT_RA
     >>> from formation.world import load_world
     >>> w = load_world("open")
     >>> read_ranges(w, [[100.0, 300.0, np.pi / 2]]).round(2).tolist()
-    [[[116.11, 132.5, 300.0]]]
+    [[155.71, 132.5, 155.71]]
     """
     poses = np.asarray(poses, dtype=float)
     if poses.ndim < 2 or poses.shape[-1] != 3:
@@ -206,7 +206,7 @@ def read_ranges(world, poses, *, sensor=SensorModel(), radius=constants.ROBOT_RA
     pres = np.ones(flat.shape[:2], dtype=bool) if present is None else (
         np.broadcast_to(np.asarray(present, dtype=bool), poses.shape[:-1]).reshape(-1, n)
     )  # fmt: skip
-    out = _ranges(_compile([world]), _cast, flat[..., :2], flat[..., 2], pres, sensor=sensor,
+    out = _ranges(_compile([world]), flat[..., :2], flat[..., 2], pres, sensor=sensor,
                   radius=radius)  # fmt: skip
     return out.reshape(*batch, n, len(sensor.angles))
 

@@ -57,9 +57,13 @@ __all__ = [
 #: polygon departs from an ellipse of semi-axis 80 px by at most 80 (1 - cos(pi/32)) = 0.39 px.
 DEFAULT_ELLIPSE_SEGMENTS = 32
 
-#: Tolerance on the segment parameter ``s`` in [0, 1] when a ray meets a segment: a ray through
-#: a shared polygon vertex must not slip between two edges by round-off.
-_S_TOL = 1e-12
+#: Tolerance, px^4, on ``sn (den - sn) >= 0``, the test that a ray meets a segment between its
+#: ends (``s`` in [0, 1]): a ray through a shared polygon vertex must not slip between two edges
+#: by round-off. For a segment of length L it admits ``s`` outside [0, 1] by about 1e-9 / L^2.
+_Q_TOL = 1e-9
+
+#: Extension of every segment at both ends in the float32 sensing kernel, px.
+_FAST_EXTEND_PX = 1e-3
 
 #: Far-away, never-hit padding used to stack worlds with different numbers of primitives.
 _FAR = 1.0e7
@@ -268,8 +272,8 @@ def load_world(name_or_path) -> World:
     Examples
     --------
     >>> w = load_world("open")
-    >>> w.size, tuple(w.start)
-    ((500.0, 450.0), (100.0, 300.0, 0.0))
+    >>> w.size, w.start.tolist()
+    ((500.0, 450.0), [100.0, 300.0, 0.0])
     """
     path = Path(name_or_path)
     if path.suffix != ".toml":
@@ -398,7 +402,7 @@ def parse_world(data: dict, *, source: str = "<memory>") -> World:
     ...        "target": {"x": 170, "y": 75, "radius": 10}}
     >>> parse_world(doc).target.tolist()
     [170.0, 75.0]
-    >>> parse_world({**doc, "colour": "red"})
+    >>> parse_world({**doc, "colour": "red"})  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
     ValueError: <memory>: `colour` is not a known field (known: [...]), got 'red'
@@ -736,9 +740,10 @@ def disc_clearance(world: World, xy, *, radius=constants.ROBOT_RADIUS_PX):
 class _Geometry:
     """Primitive arrays of one or several stacked worlds, laid out for the casting kernels.
 
-    Segment terms have shape (S, Rw, 1), circles (C, Rw, 1), the box (Rw, 1): ``Rw`` is 1 (one
+    Segment terms have shape (S, 1, Rw), circles (C, 1, Rw), the box (1, Rw): ``Rw`` is 1 (one
     world shared by every ray) or the number of runs (one world per run, padded with far-away
-    primitives that no ray of range < 1e6 px can reach).
+    primitives that no ray of range < 1e6 px can reach). Rays come as (m, R) arrays, runs last,
+    so every kernel works on (primitives, m, R) with long contiguous inner loops.
     """
 
     ax: np.ndarray
@@ -755,22 +760,43 @@ class _Geometry:
     ymax: np.ndarray
 
     @cached_property
-    def f32(self):
-        """The segment terms in float32, shifted to the area's centre (for the fast pass)."""
-        ox = 0.5 * (self.xmin + self.xmax)
-        oy = 0.5 * (self.ymin + self.ymax)
-        ax, ay = (self.ax - ox).astype(np.float32), (self.ay - oy).astype(np.float32)
-        ex, ey = self.ex.astype(np.float32), self.ey.astype(np.float32)
-        return ox, oy, ax, ay, ex, ey, ax * ey - ay * ex
+    def fast(self):
+        """float32 segment terms for the sensing kernel (see :func:`_cast` with ``fast``).
+
+        Coordinates are taken relative to the area's centre (halving their magnitude), and
+        every segment is extended by ``_FAST_EXTEND_PX`` at both ends so that a ray through a
+        vertex shared by two edges cannot slip between them by float32 round-off.
+        """
+        ox = 0.5 * (self.xmin + self.xmax)[None]
+        oy = 0.5 * (self.ymin + self.ymax)[None]
+        length = np.hypot(self.ex, self.ey)
+        grow = np.where(length > 0, _FAST_EXTEND_PX / np.maximum(length, 1e-300), 0.0)
+        ax, ay = self.ax - ox - grow * self.ex, self.ay - oy - grow * self.ey
+        ex, ey = self.ex * (1 + 2 * grow), self.ey * (1 + 2 * grow)
+        f = np.float32
+        return (ox, oy, ax.astype(f), ay.astype(f), ex.astype(f), ey.astype(f),
+                (ax * ey - ay * ex).astype(f))  # fmt: skip
+
+    def lift(self, ndim):
+        """The same geometry with primitive arrays shaped (P, 1, ..., 1, Rw), ndim + 1 axes."""
+        up = lambda a: a.reshape(a.shape[0], *([1] * (ndim - 1)), a.shape[-1])  # noqa: E731
+        lifted = _Geometry(
+            *(up(a) for a in (self.ax, self.ay, self.ex, self.ey, self.axe)),
+            *(up(a) for a in (self.cx, self.cy, self.cr)),
+            self.xmin, self.xmax, self.ymin, self.ymax,
+        )  # fmt: skip
+        ox, oy, *seg = self.fast
+        lifted.__dict__["fast"] = (up(ox), up(oy), *(up(a) for a in seg))
+        return lifted
 
     def take(self, runs):
         """Select runs (only when there is one world per run)."""
-        if self.xmin.shape[0] == 1:
+        if self.xmin.shape[1] == 1:
             return self
         return _Geometry(
-            *(a[:, runs] for a in (self.ax, self.ay, self.ex, self.ey, self.axe)),
-            *(a[:, runs] for a in (self.cx, self.cy, self.cr)),
-            *(a[runs] for a in (self.xmin, self.xmax, self.ymin, self.ymax)),
+            *(a[:, :, runs] for a in (self.ax, self.ay, self.ex, self.ey, self.axe)),
+            *(a[:, :, runs] for a in (self.cx, self.cy, self.cr)),
+            *(a[:, runs] for a in (self.xmin, self.xmax, self.ymin, self.ymax)),
         )
 
 
@@ -809,7 +835,7 @@ def _compile(worlds, *, inflate: float = 0.0) -> _Geometry:
         seg[: len(s), r] = s
         cir[: len(c), r] = c
     a, e = seg[:, :, 0], seg[:, :, 1] - seg[:, :, 0]
-    col = lambda v: np.ascontiguousarray(v)[..., None]  # noqa: E731
+    col = lambda v: np.ascontiguousarray(v)[:, None, :]  # noqa: E731
     box = np.array([[inflate, w.width - inflate, inflate, w.height - inflate] for w in worlds])
     return _Geometry(
         ax=col(a[..., 0]),
@@ -820,10 +846,10 @@ def _compile(worlds, *, inflate: float = 0.0) -> _Geometry:
         cx=col(cir[..., 0]),
         cy=col(cir[..., 1]),
         cr=col(cir[..., 2]),
-        xmin=box[:, 0:1],
-        xmax=box[:, 1:2],
-        ymin=box[:, 2:3],
-        ymax=box[:, 3:4],
+        xmin=box[None, :, 0],
+        xmax=box[None, :, 1],
+        ymin=box[None, :, 2],
+        ymax=box[None, :, 3],
     )
 
 
@@ -856,90 +882,57 @@ def _cast_circles(g: _Geometry, px, py, dx, dy):
 
 
 def _segment_hits(ax, ay, ex, ey, axe, px, py, dx, dy):
-    # For rays p + t d and segments a + s e: with den = cross(d, e),
-    # t = cross(a - p, e) / den and s = cross(a - p, d) / den; a hit needs s in [0, 1], t >= 0.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        den = dx * ey
-        den -= dy * ex
+    """Distances (S, ...) from rays to segments, inf where a ray misses.
+
+    For a ray ``p + t d`` and a segment ``a + s e``: ``den = d x e``,
+    ``t = ((a - p) x e) / den`` and ``s = ((a - p) x d) / den``; a hit needs ``0 <= s <= 1``,
+    tested without division as ``sn (den - sn) >= 0`` on the numerator ``sn``, and ``t >= 0``.
+    ``px, py`` may have a length-1 axis where ``dx, dy`` do not (rays sharing an origin): the
+    origin-only numerator is then computed once per origin.
+    """
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         tn = px * ey
         tn -= py * ex
-        np.subtract(axe, tn, out=tn)
+        np.subtract(axe, tn, out=tn)  # (a - p) x e, per origin
+        den = dx * ey
+        den -= dy * ex
         sn = dy * ax
         sn -= dx * ay
-        sn -= px * dy - py * dx
-        tn /= den
-        sn /= den
-    bad = ~(sn >= -_S_TOL)
-    bad |= ~(sn <= 1.0 + _S_TOL)
-    bad |= ~(tn >= 0.0)
-    tn[bad] = np.inf
-    return tn
-
-
-def _cast(g: _Geometry, px, py, dx, dy):
-    """Exact float64 first-hit distance; ray arrays (R, m) broadcast against the world's Rw."""
-    t = np.minimum(_cast_box(g, px, py, dx, dy), _cast_circles(g, px, py, dx, dy))
-    if g.ax.shape[0]:
-        t = np.minimum(t, _segment_hits(g.ax, g.ay, g.ex, g.ey, g.axe, px, py, dx, dy).min(0))
+        sn -= px * dy - py * dx  # (a - p) x d
+        t = np.divide(tn, den)
+        np.subtract(den, sn, out=den)
+        den *= sn  # >= 0 exactly when s in [0, 1]
+    ok = den >= (-_Q_TOL if den.dtype == np.float64 else 0.0)
+    ok &= t >= 0.0
+    t[~ok] = np.inf
     return t
 
 
-def _cast_fast(g: _Geometry, px, py, dx, dy):
-    """Like :func:`_cast`, with the segment search in float32 and the winner redone in float64.
+def _cast(g: _Geometry, px, py, dx, dy, *, fast=False):
+    """First-hit distance of rays ``p + t d``.
 
-    The float32 pass (tolerance 1e-4 on ``s``) only chooses, for each ray, the segment with the
-    nearest candidate hit; that segment's hit is then recomputed exactly in float64. Rays whose
-    winner fails the exact test (a near-miss at a segment's end) are recomputed entirely in
-    float64. The result differs from :func:`_cast` only when two hits on different segments
-    lie within float32 round-off (about 1e-4 px) of each other.
+    Ray arrays have the runs last, (..., R), broadcast against the world's ``Rw``; origins may
+    keep length-1 axes where several rays share them. Everything is float64 and exact except,
+    with ``fast``, the search over segments, done in float32 on segments extended by
+    ``_FAST_EXTEND_PX``: its distances differ from the exact ones by about 1e-4 px (float32
+    round-off on coordinates of a few hundred px), more only for rays grazing a segment
+    nearly parallel to it, and a ray passing within 1e-3 px of a wall's free end counts as a
+    hit.
     """
+    ndim = max(np.ndim(px), np.ndim(dx))
+    if ndim != 2:  # give the primitive arrays (P, 1, ..., 1, Rw) to match the rays
+        g = g.lift(ndim)
     t = np.minimum(_cast_box(g, px, py, dx, dy), _cast_circles(g, px, py, dx, dy))
     if g.ax.shape[0] == 0:
         return t
-    ox, oy, ax, ay, ex, ey, axe = g.f32
-    px32, py32 = (px - ox).astype(np.float32), (py - oy).astype(np.float32)
-    dx32, dy32 = dx.astype(np.float32), dy.astype(np.float32)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        den = dx32 * ey
-        den -= dy32 * ex
-        tn = px32 * ey
-        tn -= py32 * ex
-        np.subtract(axe, tn, out=tn)
-        sn = dy32 * ax
-        sn -= dx32 * ay
-        sn -= px32 * dy32 - py32 * dx32
-        tn /= den
-        sn /= den
-    sn -= np.float32(0.5)
-    np.abs(sn, out=sn)
-    bad = ~(sn <= np.float32(0.5 + 1e-4))
-    bad |= ~(tn >= np.float32(-1e-3))
-    tn[bad] = np.inf
-    win = tn.argmin(axis=0)  # (R, m)
-    cand = np.take_along_axis(tn, win[None], axis=0)[0]
-    hit = np.isfinite(cand)
-    if not hit.any():
-        return t
-    shape = win.shape
-    rw = g.ax.shape[1]
-    run = np.broadcast_to(np.arange(shape[0])[:, None] if rw > 1 else 0, shape)
-    pick = lambda a: a[win, run, 0]  # noqa: E731
-    exact = _segment_hits(
-        pick(g.ax), pick(g.ay), pick(g.ex), pick(g.ey), pick(g.axe),
-        np.broadcast_to(px, shape), np.broadcast_to(py, shape),
-        np.broadcast_to(dx, shape), np.broadcast_to(dy, shape),
-    )  # fmt: skip
-    redo = hit & ~np.isfinite(exact)
-    if redo.any():
-        idx = np.nonzero(redo)
-        rays = [np.broadcast_to(a, shape)[idx] for a in (px, py, dx, dy)]
-        if rw == 1:
-            sub, rays = g, [a[None] for a in rays]
-        else:
-            sub, rays = g.take(idx[0]), [a[:, None] for a in rays]
-        full = _segment_hits(sub.ax, sub.ay, sub.ex, sub.ey, sub.axe, *rays).min(0)
-        exact[idx] = full.reshape(-1)
-    return np.minimum(t, exact)
+    if fast:
+        ox, oy, ax, ay, ex, ey, axe = g.fast
+        f = np.float32
+        hits = _segment_hits(ax, ay, ex, ey, axe, (px - ox[0]).astype(f), (py - oy[0]).astype(f),
+                             dx.astype(f), dy.astype(f))  # fmt: skip
+    else:
+        hits = _segment_hits(g.ax, g.ay, g.ex, g.ey, g.axe, px, py, dx, dy)
+    return np.minimum(t, hits.min(axis=0))
 
 
 def ray_cast(world: World, origins, angles, *, max_range=np.inf, radius=0.0):
@@ -999,9 +992,9 @@ def ray_cast(world: World, origins, angles, *, max_range=np.inf, radius=0.0):
         raise ValueError(f"`radius` must be finite and non-negative, got {radius}")
     angles = np.asarray(angles, dtype=float)
     shape = np.broadcast_shapes(origins.shape[:-1], angles.shape)
-    px = np.broadcast_to(origins[..., 0], shape).reshape(1, -1)
-    py = np.broadcast_to(origins[..., 1], shape).reshape(1, -1)
-    ang = np.broadcast_to(angles, shape).reshape(1, -1)
+    px = np.broadcast_to(origins[..., 0], shape).reshape(-1, 1)
+    py = np.broadcast_to(origins[..., 1], shape).reshape(-1, 1)
+    ang = np.broadcast_to(angles, shape).reshape(-1, 1)
     t = _cast(_compile([world], inflate=radius), px, py, np.cos(ang), np.sin(ang))
     return np.minimum(t, max_range).reshape(shape)
 
@@ -1189,7 +1182,7 @@ def _supercover(occ, res, seg):
     for a, b in seg:
         e = b - a
         length = math.hypot(*e)
-        cells = {(int(math.floor(a[0] / res)), int(math.floor(a[1] / res)))}
+        cells = {(math.floor(a[0] / res), math.floor(a[1] / res))}
         if length > 0:
             # Walk the segment's cells: sample at every crossing of a cell boundary.
             ts = [0.0, 1.0]

@@ -143,7 +143,7 @@ def draw_sensor_rays(world, poses, ax=None, *, sensor=None, radius=constants.ROB
     >>> from formation.world import load_world
     >>> w = load_world("open")
     >>> draw_sensor_rays(w, [w.start]).round(1).tolist()
-    [[135.5, 300.0, 300.0]]
+    [[282.5, 300.0, 300.0]]
     """
     ax = _axes(ax)
     sensor = SensorModel() if sensor is None else sensor

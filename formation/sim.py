@@ -1,0 +1,1321 @@
+"""A batched simulator of range-sensing leader-follower robots (Section 4 of [1]_).
+
+One call to :func:`simulate` steps ``R`` independent runs of ``N`` robots as arrays: every run
+has its own seed, and may have its own world (all worlds of the same size). Per control period
+``dt`` the simulator
+
+1. applies a scheduled leader failure (``SimConfig.leader_fails_at``);
+2. senses: three range readings per robot from its rim (see :mod:`formation.sensors`), with
+   the sensor model's bias, noise and dropout;
+3. builds an :class:`Observation` and lets the optional ``supervisor`` reassign roles;
+4. calls the leader and the follower controllers on every robot and takes, for each robot,
+   the command of its current role;
+5. replaces non-finite commands by 0 (and counts them), applies the actuator limits
+   (velocity, angular velocity, acceleration) and the optional multiplicative actuator noise;
+6. moves every robot along the exact unicycle arc (Eq. 2 of [1]_) and checks the move for
+   collisions on its swept path: a robot that would touch the world stops at the contact point
+   and is *crashed*; two robots that would touch both crash;
+7. ends a run on success (the current leader's centre within the target radius), when no
+   robot can move any more, or at ``t_max`` (a timeout). Finished runs freeze; the loop runs
+   until every run is over.
+
+The result holds time-first arrays, a tidy :meth:`SimResult.records` table and a one-row-per-run
+:meth:`SimResult.summary`.
+
+References
+----------
+.. [1] B. Tutuko, S. Nurmaini, Saparudin, G. F. Fitriana, "Enhancement of Non-Holonomic
+   Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
+"""
+
+import math
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+import pandas as pd
+
+from formation import constants
+from formation.kinematics import unicycle_step, wrap_angle
+from formation.sensors import SENSOR_NAMES, SensorModel, _ranges, corrupt_ranges
+from formation.world import (
+    World,
+    _cast,
+    _compile,
+    _Geometry,
+    disc_clearance,
+    offset_point_start,
+)
+
+__all__ = [
+    "ConstantController",
+    "Formation",
+    "GoToTarget",
+    "Observation",
+    "Role",
+    "SimConfig",
+    "SimResult",
+    "simulate",
+]
+
+#: A robot that stops at a contact point is set back this far along its path, px, so that
+#: round-off never leaves it inside geometry.
+_CONTACT_BACKOFF_PX = 1e-6
+
+#: Spacing of the per-world distance table used as a broad phase, px.
+_TABLE_STEP_PX = 2.0
+
+#: Gaps (rim to world) below this are computed exactly for ``min_clearance_px``, px.
+_EXACT_CLEARANCE_BAND_PX = 20.0
+
+
+def _reduce_robots(op, a, axis=1):
+    """Reduce over a short robot axis with a binary ufunc, one column at a time.
+
+    numpy's own reductions over a short last or middle axis cost tens of microseconds per call
+    on (1000, 2) arrays; a loop of N - 1 elementwise calls costs a few.
+    """
+    lead = (slice(None),) * axis
+    out = a[(*lead, 0)]
+    for i in range(1, a.shape[axis]):
+        out = op(out, a[(*lead, i)])
+    return out
+
+
+class Role(IntEnum):
+    """A robot's role in its formation."""
+
+    LEADER = 0
+    FOLLOWER = 1
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Simulation settings: control period, horizon, actuator limits, noise, failures.
+
+    Parameters
+    ----------
+    dt : float
+        Control period, s (> 0). Every robot's command is held constant over one period.
+    t_max : float
+        Horizon, s (> 0); a run still going at ``t_max`` ends as a timeout.
+    v_max : float
+        Largest forward velocity, px/s. Default 12: the paper's robots cruise at about
+        9 px/s (Section 3: 9.16 and 8.99 px/s), so 12 leaves room to catch up.
+    v_min : float
+        Smallest velocity, px/s, in ``[-v_max, 0]``; 0 (no reversing) by default, as the
+        paper's velocity domain is 0 to 400 rpm.
+    omega_max : float
+        Largest turn rate magnitude, rad/s. Default 3 (about 170 deg/s).
+    accel_max : float
+        Largest change of velocity, px/s^2. Default 24: 0 to ``v_max`` in 0.5 s.
+    alpha_max : float
+        Largest change of turn rate, rad/s^2. Default 15: 0 to ``omega_max`` in 0.2 s.
+    actuator_noise : float
+        Relative standard deviation of multiplicative Gaussian actuator noise, >= 0: the
+        applied ``v`` is ``v (1 + actuator_noise * z)``, likewise ``omega`` (independent
+        draws). 0 (off) by default.
+    sensor : formation.sensors.SensorModel
+        Sensor layout and error model (all errors off by default).
+    robot_radius : float
+        Robot disc radius, px (the paper's 35 px diameter).
+    leader_fails_at : float or None
+        Time, s, at which the robots that lead at that moment fail; None for no failure.
+    leader_failure : {"stop", "disappear"}
+        What a failed leader does: stop where it is (still an obstacle, still seen) or vanish
+        (no longer seen, not an obstacle, and its followers lose sight of it).
+    crashed_leader : {"stay", "disappear"}
+        What a leader that crashes does: stay where it hit (the default, like every crashed
+        robot) or vanish, as in the paper's Fig. 15 ("the leader fails and disappear").
+    end_on_collision : bool
+        End a run at its first collision (outcome "collision"); False by default, so that a
+        follower can take over from a crashed leader.
+    noise_chunk : int
+        Steps of random draws made at once per run (speed only; results do not depend on it
+        as long as it is the same between the runs compared).
+
+    Raises
+    ------
+    ValueError
+        On any value outside its range.
+
+    Examples
+    --------
+    >>> SimConfig().dt, SimConfig().v_max
+    (0.1, 12.0)
+    """
+
+    dt: float = 0.1
+    t_max: float = 300.0
+    v_max: float = 12.0
+    v_min: float = 0.0
+    omega_max: float = 3.0
+    accel_max: float = 24.0
+    alpha_max: float = 15.0
+    actuator_noise: float = 0.0
+    sensor: SensorModel = field(default_factory=SensorModel)
+    robot_radius: float = constants.ROBOT_RADIUS_PX
+    leader_fails_at: float | None = None
+    leader_failure: str = "stop"
+    crashed_leader: str = "stay"
+    end_on_collision: bool = False
+    noise_chunk: int = 64
+
+    def __post_init__(self):
+        for name in ("dt", "t_max", "v_max", "omega_max", "accel_max", "alpha_max",
+                     "robot_radius"):  # fmt: skip
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ValueError(f"`{name}` must be finite and positive, got {value!r}")
+        if not (-self.v_max <= self.v_min <= 0):
+            raise ValueError(f"`v_min` must be in [-v_max, 0], got {self.v_min!r}")
+        if not (math.isfinite(self.actuator_noise) and self.actuator_noise >= 0):
+            raise ValueError(
+                f"`actuator_noise` must be finite and non-negative, got {self.actuator_noise!r}"
+            )
+        if not isinstance(self.sensor, SensorModel):
+            raise TypeError(f"`sensor` must be a SensorModel, got {type(self.sensor).__name__}")
+        if self.leader_fails_at is not None and not (
+            math.isfinite(self.leader_fails_at) and self.leader_fails_at >= 0
+        ):
+            raise ValueError(
+                f"`leader_fails_at` must be None or a time >= 0, got {self.leader_fails_at!r}"
+            )
+        if self.leader_failure not in ("stop", "disappear"):
+            raise ValueError(
+                f"`leader_failure` must be 'stop' or 'disappear', got {self.leader_failure!r}"
+            )
+        if self.crashed_leader not in ("stay", "disappear"):
+            raise ValueError(
+                f"`crashed_leader` must be 'stay' or 'disappear', got {self.crashed_leader!r}"
+            )
+        if not (isinstance(self.noise_chunk, int) and self.noise_chunk >= 1):
+            raise ValueError(f"`noise_chunk` must be a positive integer, got {self.noise_chunk!r}")
+
+    @property
+    def n_steps_max(self) -> int:
+        """Number of control periods in ``t_max`` (rounded up)."""
+        return math.ceil(self.t_max / self.dt - 1e-9)
+
+
+@dataclass(frozen=True)
+class Formation:
+    """Who follows whom, and where: one entry per robot.
+
+    Parameters
+    ----------
+    leader_index : tuple of int
+        For each robot, the index of the robot it follows, or -1 for the formation's leader.
+        Robot 0 must be the leader (-1); every other robot must follow a robot of lower index.
+    a_d : tuple of float
+        Desired distance from the leader's centre to the follower's offset point, px.
+    phi_d : tuple of float
+        Desired bearing of that point from the leader's heading, rad.
+    b : tuple of float
+        Offset point distance ahead of each robot's centre, px.
+
+    Raises
+    ------
+    ValueError
+        On inconsistent lengths or an invalid leader assignment.
+
+    Examples
+    --------
+    >>> f = Formation.column(2, a_d=60.0, phi_d=np.pi, b=10.0)
+    >>> f.leader_index, f.n_robots
+    ((-1, 0, 1), 3)
+    """
+
+    leader_index: tuple[int, ...]
+    a_d: tuple[float, ...]
+    phi_d: tuple[float, ...]
+    b: tuple[float, ...]
+
+    def __post_init__(self):
+        n = len(self.leader_index)
+        for name in ("a_d", "phi_d", "b"):
+            if len(getattr(self, name)) != n:
+                raise ValueError(
+                    f"`{name}` must have one entry per robot ({n}), got {getattr(self, name)}"
+                )
+        if n < 1 or self.leader_index[0] != -1:
+            raise ValueError(f"`leader_index` must start with -1, got {self.leader_index}")
+        for k, m in enumerate(self.leader_index[1:], start=1):
+            if not (0 <= m < k):
+                raise ValueError(
+                    f"`leader_index` entry {k} must be in [0, {k - 1}], got {self.leader_index}"
+                )
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots, leader included."""
+        return len(self.leader_index)
+
+    @classmethod
+    def column(cls, n_followers, *, a_d, phi_d, b):
+        """A chain: robot ``k`` follows robot ``k - 1`` at the same ``(a_d, phi_d, b)``.
+
+        Parameters
+        ----------
+        n_followers : int
+            Number of followers, >= 0.
+        a_d, phi_d, b : float
+            As in the class (px, rad, px).
+
+        Returns
+        -------
+        Formation
+            The chain.
+        """
+        if not (isinstance(n_followers, int) and n_followers >= 0):
+            raise ValueError(f"`n_followers` must be a non-negative integer, got {n_followers!r}")
+        n = n_followers + 1
+        return cls(
+            leader_index=tuple(range(-1, n - 1)),
+            a_d=(0.0,) + (float(a_d),) * n_followers,
+            phi_d=(0.0,) + (float(phi_d),) * n_followers,
+            b=(float(b),) * n,
+        )
+
+    def start_poses(self, leader_pose):
+        """Place every robot at its desired spot behind its leader, all with one heading.
+
+        Parameters
+        ----------
+        leader_pose : (3,) array_like
+            The formation leader's start pose.
+
+        Returns
+        -------
+        ndarray, shape (N, 3)
+            Start poses (see :func:`formation.world.offset_point_start`).
+        """
+        poses = [np.asarray(leader_pose, dtype=float)]
+        for k in range(1, self.n_robots):
+            m = self.leader_index[k]
+            poses.append(
+                offset_point_start(poses[m], a=self.a_d[k], phi=self.phi_d[k], b=self.b[k])
+            )
+        return np.stack(poses)
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the controllers see at one control step; every array has the runs first.
+
+    Attributes
+    ----------
+    t : (R,) ndarray
+        Time, s.
+    dt : float
+        Control period, s.
+    pose : (R, N, 3) ndarray
+        Each robot's own pose (odometry; exact in this simulator), px, px, rad.
+    velocity : (R, N, 2) ndarray
+        Each robot's current ``(v, omega)``, px/s and rad/s (what it applied last step).
+    ranges : (R, N, 3) ndarray
+        Range readings (left, front, right) from the rim, px, in ``[0, max_range]``.
+    valid : (R, N, 3) ndarray of bool
+        False for a dropped reading, whose value in ``ranges`` is then ``max_range`` (never NaN).
+    target : (R, 2) ndarray
+        The target's centre, px.
+    target_radius : (R,) ndarray
+        The target's radius, px.
+    role : (R, N) ndarray of int
+        :class:`Role` values: 0 leader, 1 follower.
+    leader_index : (R, N) ndarray of int
+        The robot each robot follows, -1 for none.
+    leader_pose : (R, N, 3) ndarray
+        Pose of each robot's assigned leader (what a follower receives); zeros when it has
+        none or the leader is not visible.
+    leader_velocity : (R, N, 2) ndarray
+        ``(v, omega)`` of that leader; zeros likewise.
+    leader_visible : (R, N) ndarray of bool
+        False when a robot has no leader or its leader has disappeared.
+    a_d, phi_d, b : (R, N) ndarray
+        Formation targets: desired distance (px) and bearing (rad) of each follower's offset
+        point from its leader, and the offset point's distance ahead of the centre (px).
+    alive : (R, N) ndarray of bool
+        Robots that can move: present, not crashed, not stopped by a failure.
+    crashed : (R, N) ndarray of bool
+        Robots that have collided (they stay where they hit).
+    present : (R, N) ndarray of bool
+        Robots that exist (False after a "disappear" failure).
+    """
+
+    t: np.ndarray
+    dt: float
+    pose: np.ndarray
+    velocity: np.ndarray
+    ranges: np.ndarray
+    valid: np.ndarray
+    target: np.ndarray
+    target_radius: np.ndarray
+    role: np.ndarray
+    leader_index: np.ndarray
+    leader_pose: np.ndarray
+    leader_velocity: np.ndarray
+    leader_visible: np.ndarray
+    a_d: np.ndarray
+    phi_d: np.ndarray
+    b: np.ndarray
+    alive: np.ndarray
+    crashed: np.ndarray
+    present: np.ndarray
+
+    @property
+    def n_runs(self) -> int:
+        """Number of runs in this observation (live runs only)."""
+        return self.pose.shape[0]
+
+
+class ConstantController:
+    """A trivial controller: every robot gets the same constant ``(v, omega)``.
+
+    Parameters
+    ----------
+    v : float
+        Velocity, px/s.
+    omega : float
+        Turn rate, rad/s.
+
+    Examples
+    --------
+    >>> c = ConstantController(9.0, 0.0)
+    >>> c.init_state(2, 2)
+    {}
+    """
+
+    def __init__(self, v=0.0, omega=0.0):
+        self.v = float(v)
+        self.omega = float(omega)
+
+    def init_state(self, n_runs, n_robots):
+        """Return the (empty) per-run state."""
+        return {}
+
+    def __call__(self, obs: Observation, state):
+        """Return ``(v, omega, state)`` with ``v`` and ``omega`` of shape (R, N)."""
+        shape = obs.role.shape
+        return np.full(shape, self.v), np.full(shape, self.omega), state
+
+
+class GoToTarget:
+    """A simple demonstration controller: turn towards the target and drive (no avoidance).
+
+    Parameters
+    ----------
+    v : float
+        Cruise velocity, px/s, scaled by ``max(cos(heading error), 0)``.
+    gain : float
+        Turn rate per radian of heading error, 1/s.
+
+    Examples
+    --------
+    >>> GoToTarget().init_state(3, 2)
+    {}
+    """
+
+    def __init__(self, v=9.0, gain=2.0):
+        self.v = float(v)
+        self.gain = float(gain)
+
+    def init_state(self, n_runs, n_robots):
+        """Return the (empty) per-run state."""
+        return {}
+
+    def __call__(self, obs: Observation, state):
+        """Return ``(v, omega, state)`` steering each robot at ``obs.target``."""
+        d = obs.target[:, None, :] - obs.pose[..., :2]
+        err = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - obs.pose[..., 2])
+        return self.v * np.maximum(np.cos(err), 0.0), self.gain * err, state
+
+
+# --------------------------------------------------------------------------------------------
+# The result
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """Everything a batched simulation produced.
+
+    Attributes
+    ----------
+    config : SimConfig
+        The settings.
+    seeds : (R,) ndarray of int
+        One seed per run.
+    world_names : tuple of str
+        Each run's world.
+    dt : float
+        Control period, s.
+    steps : (R,) ndarray of int
+        Control steps each run took before it ended.
+    poses : (T + 1, R, N, 3) ndarray
+        Poses at ``t = k dt``; after a run ends its last pose repeats. Empty when
+        ``record=False``.
+    velocity : (T + 1, R, N, 2) ndarray
+        ``(v, omega)`` applied over the step that ended at ``t`` (0 at ``t = 0``).
+    commands : (T, R, N, 2) ndarray
+        The controllers' commands at ``t`` (non-finite ones replaced by 0), before the limits.
+    ranges, valid : (T + 1, R, N, 3) ndarray
+        Readings the robots had at ``t`` (what their controllers saw), and the dropout mask.
+    roles, leader_index : (T + 1, R, N) ndarray of int
+        Roles and assignments at ``t``.
+    crashed, present : (T + 1, R, N) ndarray of bool
+        Crash and presence flags at ``t``.
+    events : pandas.DataFrame
+        One row per event: run, t, robot (-1 for run-level events), kind (``"crash"``,
+        ``"robot-collision"``, ``"leader-failure"``, ``"role-change"``, ``"success"``,
+        ``"timeout"``, ``"stalled"``, ``"collision-end"``), detail.
+    """
+
+    config: SimConfig
+    seeds: np.ndarray
+    world_names: tuple
+    dt: float
+    steps: np.ndarray
+    poses: np.ndarray
+    velocity: np.ndarray
+    commands: np.ndarray
+    ranges: np.ndarray
+    valid: np.ndarray
+    roles: np.ndarray
+    leader_index: np.ndarray
+    crashed: np.ndarray
+    present: np.ndarray
+    events: pd.DataFrame
+    _summary: dict = field(repr=False)
+
+    def records(self) -> pd.DataFrame:
+        """Return the tidy per-sample table: one row per run, sample and robot.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns ``run, step, t, robot, role, x, y, theta, v, omega, range_left,
+            range_front, range_right, valid_left, valid_front, valid_right, leader_index,
+            crashed, present``. Each run's rows stop at its last sample (``step <= steps``).
+            ``v, omega`` are what the robot applied over the step ending at ``t``; the ranges
+            are what it read at ``t``.
+
+        Raises
+        ------
+        ValueError
+            If the simulation ran with ``record=False``.
+        """
+        if self.poses.size == 0:
+            raise ValueError("`record` was False: this result holds no trajectories")
+        t1, r, n = self.poses.shape[:3]
+        step = np.arange(t1)[:, None, None]
+        keep = np.broadcast_to(step <= self.steps[None, :, None], (t1, r, n))
+        order = np.argsort(
+            np.broadcast_to(np.arange(r)[None, :, None], (t1, r, n))[keep], kind="stable"
+        )
+
+        def col(a):
+            return np.broadcast_to(a, (t1, r, n))[keep][order]
+
+        data = {
+            "run": col(np.arange(r)[None, :, None]),
+            "step": col(step),
+            "t": col(step * self.dt),
+            "robot": col(np.arange(n)[None, None, :]),
+            "role": col(self.roles),
+            "x": col(self.poses[..., 0]),
+            "y": col(self.poses[..., 1]),
+            "theta": col(self.poses[..., 2]),
+            "v": col(self.velocity[..., 0]),
+            "omega": col(self.velocity[..., 1]),
+        }
+        for i, name in enumerate(SENSOR_NAMES[: self.ranges.shape[-1]]):
+            data[f"range_{name}"] = col(self.ranges[..., i])
+        for i, name in enumerate(SENSOR_NAMES[: self.ranges.shape[-1]]):
+            data[f"valid_{name}"] = col(self.valid[..., i])
+        data["leader_index"] = col(self.leader_index)
+        data["crashed"] = col(self.crashed)
+        data["present"] = col(self.present)
+        df = pd.DataFrame(data)
+        df["role"] = pd.Categorical.from_codes(df["role"], ["leader", "follower"])
+        return df
+
+    def summary(self) -> pd.DataFrame:
+        """Return one row per run.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Columns:
+
+            - ``run``, ``seed``, ``world``;
+            - ``outcome``: ``"success"``, ``"timeout"``, ``"stalled"`` (no robot could move)
+              or ``"collision"`` (only with ``end_on_collision``);
+            - ``success`` (bool): the current leader's centre came within the target radius;
+              a run can succeed after a collision (a follower took over);
+            - ``success_without_collision`` (bool);
+            - ``time_to_target_s``: time of success, NaN when the run did not succeed;
+            - ``steps`` and ``t_end_s``: control steps taken and the time the run ended;
+            - ``collisions``: robots that crashed (world or robot contact), and
+              ``robot_collisions``: those that crashed into another robot;
+            - ``min_clearance_px``: smallest gap between a present robot's rim and the world
+              over the run (exact below 20 px, within 2.9 px above: see Notes of
+              :func:`simulate`), 0 at a contact;
+            - ``min_robot_gap_px``: smallest rim-to-rim gap between present robots, NaN with
+              one robot;
+            - ``formation_rmse_px``: root mean square over samples and followers of the
+              distance between a follower's offset point and its desired point
+              ``(a_d, phi_d)`` from its leader, over samples where both are present; NaN
+              without followers;
+            - ``path_length_px``: length of the path of the robot that leads at the end;
+            - ``leader_failed`` (bool): a scheduled failure happened or a leader crashed;
+            - ``takeover_time_s``: first time a robot that started as a follower became a
+              leader, NaN if none did;
+            - ``nonfinite_commands``: commands (v or omega entries) that were NaN or infinite
+              and were replaced by 0.
+        """
+        return pd.DataFrame(self._summary)
+
+
+# --------------------------------------------------------------------------------------------
+# Geometry helpers for the loop
+# --------------------------------------------------------------------------------------------
+
+
+def _distance(g: _Geometry, px, py):
+    """Unsigned distance (m, R) from points inside the area to the nearest geometry."""
+    d = np.minimum(np.minimum(px - g.xmin, g.xmax - px), np.minimum(py - g.ymin, g.ymax - py))
+    if g.cx.shape[0]:
+        dc = np.abs(np.hypot(g.cx - px, g.cy - py) - g.cr).min(axis=0)
+        d = np.minimum(d, dc)
+    if g.ax.shape[0]:
+        rx, ry = px - g.ax, py - g.ay
+        ee = g.ex * g.ex + g.ey * g.ey
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.clip((rx * g.ex + ry * g.ey) / ee, 0.0, 1.0)
+        s[~np.isfinite(s)] = 0.0
+        d = np.minimum(d, np.hypot(rx - s * g.ex, ry - s * g.ey).min(axis=0))
+    return d
+
+
+class _Table:
+    """Exact distances to the geometry on a grid of nodes, one grid per distinct world.
+
+    Bilinear interpolation of a 1-Lipschitz function is within ``sqrt(2) h`` of it, so the
+    table gives lower and upper bounds on the true distance anywhere in the area.
+    """
+
+    def __init__(self, worlds):
+        h = _TABLE_STEP_PX
+        w0 = worlds[0]
+        self.nx = math.ceil(w0.width / h) + 1
+        self.ny = math.ceil(w0.height / h) + 1
+        gx, gy = np.meshgrid(np.arange(self.nx) * h, np.arange(self.ny) * h)
+        gx = np.minimum(gx, w0.width).reshape(1, -1)
+        gy = np.minimum(gy, w0.height).reshape(1, -1)
+        tables = []
+        for w in worlds:
+            g = _compile([w])
+            parts = [
+                _distance(g, gx[:, i : i + 4096], gy[:, i : i + 4096])
+                for i in range(0, gx.shape[1], 4096)
+            ]
+            tables.append(np.concatenate(parts, axis=1).reshape(self.ny, self.nx))
+        self.values = np.stack(tables).reshape(-1)
+        self.error = math.sqrt(2.0) * h
+
+    def lookup(self, tables, x, y):
+        """Interpolated distance at points (x, y) of shape (L, N); ``tables`` (L,) picks the
+        world of each row."""
+        h = _TABLE_STEP_PX
+        fx = np.clip(x / h, 0.0, self.nx - 1.000001)
+        fy = np.clip(y / h, 0.0, self.ny - 1.000001)
+        ix, iy = np.floor(fx).astype(np.int64), np.floor(fy).astype(np.int64)
+        ux, uy = fx - ix, fy - iy
+        base = (tables[:, None] * self.ny + iy) * self.nx + ix
+        v = self.values
+        return (v[base] * (1 - ux) + v[base + 1] * ux) * (1 - uy) + (
+            v[base + self.nx] * (1 - ux) + v[base + self.nx + 1] * ux
+        ) * uy
+
+
+def _pair_toi(px, py, mx, my, radius, pairs):
+    """Earliest fraction in [0, 1] at which discs i and j touch, (N, N, L); inf for none.
+
+    Runs are on the last axis: robot ``i`` of run ``l`` moves from ``(px, py)[i, l]`` by
+    ``(mx, my)[i, l]``. With relative position ``dp`` and motion ``dm``, contact solves
+    ``|dp + tau dm| = 2 r``; only approaching pairs (``dp . dm < 0``) in ``pairs`` count.
+    """
+    dpx, dpy = px[None, :] - px[:, None], py[None, :] - py[:, None]
+    dmx, dmy = mx[None, :] - mx[:, None], my[None, :] - my[:, None]
+    a = dmx * dmx + dmy * dmy
+    b = dpx * dmx + dpy * dmy
+    c = dpx * dpx + dpy * dpy - (2.0 * radius) ** 2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tau = (-b - np.sqrt(b * b - a * c)) / a
+    tau[c <= 0] = 0.0  # already touching: contact now, if approaching
+    ok = (tau >= 0) & (tau <= 1) & (b < 0) & pairs
+    tau[~ok] = np.inf
+    return tau
+
+
+# --------------------------------------------------------------------------------------------
+# The loop
+# --------------------------------------------------------------------------------------------
+
+
+def _as_worlds(world_or_worlds, n_runs):
+    if isinstance(world_or_worlds, World):
+        return [world_or_worlds] * n_runs
+    worlds = list(world_or_worlds)
+    if len(worlds) != n_runs or not all(isinstance(w, World) for w in worlds):
+        raise ValueError(
+            f"`world_or_worlds` must be a World or a sequence of {n_runs} Worlds (one per "
+            f"seed), got {len(worlds)} items"
+        )
+    sizes = {w.size for w in worlds}
+    if len(sizes) != 1:
+        raise ValueError(f"`world_or_worlds` must all have the same size, got {sorted(sizes)}")
+    return worlds
+
+
+def _check_commands(v, omega, shape, role):
+    out = []
+    for name, arr in (("v", v), ("omega", omega)):
+        arr = np.asarray(arr, dtype=float)
+        try:
+            arr = np.broadcast_to(arr, shape)
+        except ValueError:
+            raise ValueError(
+                f"the {role} controller's `{name}` must have shape {shape}, got {arr.shape}"
+            ) from None
+        out.append(arr)
+    return out
+
+
+def simulate(
+    world_or_worlds,
+    *,
+    leader,
+    follower,
+    seeds,
+    config=None,
+    formation=1,
+    supervisor=None,
+    start_poses=None,
+    record=True,
+) -> SimResult:
+    """Run R independent simulations of a leader-follower formation as one batch.
+
+    Parameters
+    ----------
+    world_or_worlds : World or sequence of World
+        One world for every run, or one per run (all of the same size).
+    leader, follower : controller
+        Objects with ``init_state(n_runs, n_robots) -> state`` and
+        ``__call__(obs, state) -> (v, omega, state)``, ``v`` and ``omega`` of shape (R, N) in
+        px/s and rad/s. Both are called on every robot each step; each robot applies the
+        command of its current role. ``state`` must be a dict of arrays whose first axis is the
+        run axis (possibly empty): the simulator drops finished runs by indexing that axis.
+    seeds : sequence of int
+        One seed per run; run ``r`` draws all its noise from ``SeedSequence(seeds[r])``.
+    config : SimConfig, optional
+        Settings; ``SimConfig()`` when omitted.
+    formation : int or Formation
+        A number of followers (a column behind the leader at the world's ``[formation]``
+        defaults) or an explicit :class:`Formation`; 1 by default. Up to 8 robots are
+        intended; nothing limits N.
+    supervisor : callable, optional
+        ``supervisor(obs, roles, leader_index) -> (roles, leader_index)``, called once per step
+        after sensing and before the controllers, to change roles (e.g. a follower taking
+        over from a failed leader). By default roles never change.
+    start_poses : (R, N, 3) or (N, 3) array_like, optional
+        Start poses; by default the world's start for robot 0 and the formation's desired
+        spots for the others.
+    record : bool
+        Keep the trajectories (needed by :meth:`SimResult.records`); the summary is always
+        computed.
+
+    Returns
+    -------
+    SimResult
+        Arrays, events, records and summary.
+
+    Raises
+    ------
+    ValueError
+        On bad arguments, a robot whose start disc overlaps the world or another robot (named
+        by run and robot), or a controller returning the wrong shape.
+
+    Notes
+    -----
+    *Motion.* A command is held over the period; the pose moves along the exact unicycle arc
+    (:func:`formation.kinematics.unicycle_step`, Eq. 2 of [1]_).
+
+    *Collisions* are continuous: each robot's centre moves along the chord of its arc (the
+    chord and the arc share their ends; they differ by the sagitta, at most
+    ``v dt |omega dt| / 8``, 0.05 px at the default limits) and is cast against the world grown
+    by the robot radius, so a robot cannot pass through a zero-thickness wall at any speed.
+    Pairs of robots are solved in relative motion. A robot that would touch stops at the
+    contact point, set back 1e-6 px, and is crashed for the rest of the run; a robot that
+    would run into a robot stopped earlier in the same step stops against its final position.
+    Robots spawned overlapping are rejected with a ValueError.
+
+    *Broad phase.* A table of exact distances to the geometry every 2 px (one per distinct
+    world, built at set-up) bounds each robot's clearance within 2.9 px; only robots whose
+    bound allows a contact this step are cast, and the clearance is recomputed exactly below
+    20 px. The table decides only what to compute, never a result, except for
+    ``min_clearance_px`` above 20 px, which is the interpolated value.
+
+    *Randomness.* Run ``r`` spawns three generators from ``SeedSequence(seeds[r])``: sensor
+    noise, dropout and actuator noise, each drawn in chunks of ``noise_chunk`` steps. So a run
+    has the same trajectory alone or in any batch, and switching one noise source on does not
+    change the others' draws. All arithmetic is elementwise (no BLAS), so results are
+    bit-identical across batch sizes.
+
+    Examples
+    --------
+    >>> from formation.world import load_world
+    >>> res = simulate(load_world("open"), leader=ConstantController(9.0, 0.0),
+    ...                follower=ConstantController(9.0, 0.0), seeds=[1, 2],
+    ...                config=SimConfig(t_max=60.0))
+    >>> res.summary()[["outcome", "collisions"]].values.tolist()
+    [['stalled', 2], ['stalled', 2]]
+    """
+    config = SimConfig() if config is None else config
+    if not isinstance(config, SimConfig):
+        raise TypeError(f"`config` must be a SimConfig, got {type(config).__name__}")
+    seeds = [int(s) for s in np.atleast_1d(np.asarray(seeds))]
+    if not seeds:
+        raise ValueError("`seeds` must hold at least one seed, got none")
+    n_runs = len(seeds)
+    worlds = _as_worlds(world_or_worlds, n_runs)
+    if isinstance(formation, int):
+        d = worlds[0].formation
+        formation = Formation.column(formation, a_d=d.a_d, phi_d=d.phi_d, b=d.b)
+    if not isinstance(formation, Formation):
+        raise TypeError(f"`formation` must be an int or a Formation, got {formation!r}")
+    for name, ctrl in (("leader", leader), ("follower", follower)):
+        if not (callable(ctrl) and hasattr(ctrl, "init_state")):
+            raise TypeError(f"`{name}` must be a controller with init_state and __call__")
+    return _Simulation(worlds, leader, follower, seeds, config, formation, supervisor,
+                       start_poses, record).run_all()  # fmt: skip
+
+
+class _Simulation:
+    """A batched simulation in progress (used by :func:`simulate` only).
+
+    Every per-run array holds the *live* runs only, in the order of ``self.run`` (their global
+    indices); finished runs are flushed to the global result arrays and dropped, so a step
+    never gathers by run index.
+    """
+
+    def __init__(self, worlds, leader, follower, seeds, config, formation, supervisor,
+                 start_poses, record):  # fmt: skip
+        self.cfg, self.leader, self.follower = config, leader, follower
+        self.supervisor, self.record = supervisor, record
+        self.worlds, self.seeds = worlds, seeds
+        r, n = len(seeds), formation.n_robots
+        self.R, self.N, self.K = r, n, len(config.sensor.angles)
+        distinct = list({id(w): w for w in worlds}.values())
+        gid = {id(w): i for i, w in enumerate(distinct)}
+        index = np.array([gid[id(w)] for w in worlds])
+        self.shared = len(distinct) == 1
+        self.geom = _compile(distinct if self.shared else worlds)
+        self.geom_grown = _compile(distinct if self.shared else worlds,
+                                   inflate=config.robot_radius)  # fmt: skip
+        self.table = _Table(distinct)
+        self.tix = index
+        self.target = np.array([w.target for w in worlds])
+        self.target_r = np.array([w.target_radius for w in worlds])
+        if start_poses is None:
+            one = [formation.start_poses(w.start) for w in distinct]
+            pose = np.stack([one[i] for i in index])
+        else:
+            pose = np.broadcast_to(np.asarray(start_poses, dtype=float), (r, n, 3)).copy()
+        self._check_start(pose)
+        self.pose = pose
+        self.vel = np.zeros((r, n, 2))
+        self.crashed = np.zeros((r, n), dtype=bool)
+        self.stopped = np.zeros((r, n), dtype=bool)
+        self.present = np.ones((r, n), dtype=bool)
+        self.roles = np.where(np.arange(n) == 0, Role.LEADER, Role.FOLLOWER)[None].repeat(r, 0)
+        self.lidx = np.array(formation.leader_index)[None].repeat(r, 0)
+        self.a_d = np.array(formation.a_d)[None].repeat(r, 0)
+        self.phi_d = np.array(formation.phi_d)[None].repeat(r, 0)
+        self.b = np.array(formation.b)[None].repeat(r, 0)
+        self.initial_roles = self.roles.copy()
+        self.off_diagonal = ~np.eye(n, dtype=bool)
+        self.run = np.arange(r)
+
+        c = config.noise_chunk
+        noisy = config.sensor.noise_sigma > 0 or config.sensor.dropout_prob > 0
+        if noisy or config.actuator_noise > 0:  # generators only when something draws
+            streams = [np.random.SeedSequence(s).spawn(3) for s in seeds]
+            self.rng = [[np.random.default_rng(q) for q in qs] for qs in streams]
+        self.buf_gauss = np.zeros((r, c, n, self.K)) if config.sensor.noise_sigma > 0 else None
+        self.buf_unif = np.zeros((r, c, n, self.K)) if config.sensor.dropout_prob > 0 else None
+        self.buf_act = np.zeros((r, c, n, 2)) if config.actuator_noise > 0 else None
+
+        # Live accumulators.
+        self.path = np.zeros((r, n))
+        self.min_clear = np.full(r, np.inf)
+        self.min_gap = np.full(r, np.inf)
+        self.ferr_sum = np.zeros(r)
+        self.ferr_n = np.zeros(r, dtype=np.int64)
+        self.nonfinite = np.zeros(r, dtype=np.int64)
+        self.ranges = np.full((r, n, self.K), config.sensor.max_range)
+        self.valid = np.ones((r, n, self.K), dtype=bool)
+        self.cmd = np.zeros((r, n, 2))
+        self.d_table = None
+
+        # Global results, filled as runs finish (or as events happen).
+        self.out = {
+            "steps": np.zeros(r, dtype=np.int64),
+            "outcome": np.array(["timeout"] * r, dtype=object),
+            "success_t": np.full(r, np.nan),
+            "n_crash": np.zeros(r, dtype=np.int64),
+            "n_robot_crash": np.zeros(r, dtype=np.int64),
+            "leader_failed": np.zeros(r, dtype=bool),
+            "takeover_t": np.full(r, np.nan),
+        }
+        self.final = {}  # live arrays of finished runs, by name: (global index, values)
+        self.events = []
+        self.failure_done = False
+        self.full = {}  # full-batch arrays for the records, updated by scatter
+        self.tracks = {key: [] for key in _TRACKS}
+
+    # -- set-up checks ----------------------------------------------------------------------
+    def _check_start(self, pose):
+        rad = self.cfg.robot_radius
+        gap = np.empty((self.R, self.N))
+        by_world = {}
+        for r, w in enumerate(self.worlds):
+            by_world.setdefault(id(w), (w, []))[1].append(r)
+        for w, runs in by_world.values():
+            gap[runs] = disc_clearance(w, pose[runs, :, :2], radius=rad)
+        for r, i in zip(*np.nonzero(gap < 0), strict=True):
+            raise ValueError(
+                f"`start_poses`: run {r} robot {i} at {pose[r, i, :2].round(3).tolist()} "
+                f"overlaps the world {self.worlds[r].name!r} (gap {gap[r, i]:.3g} px)"
+            )
+        xy = pose[..., :2]
+        d = np.hypot(*np.moveaxis(xy[:, :, None] - xy[:, None], -1, 0))
+        d[:, np.arange(self.N), np.arange(self.N)] = np.inf
+        for r, i, j in zip(*np.nonzero(d < 2 * rad), strict=True):
+            raise ValueError(
+                f"`start_poses`: run {r} robots {i} and {j} overlap "
+                f"(centres {d[r, i, j]:.3g} px apart, need {2 * rad} px)"
+            )
+
+    # -- helpers ----------------------------------------------------------------------------
+    def _event(self, li, t, robot, kind, detail=""):
+        run = int(self.run[li])
+        self.events.append(
+            {"run": run, "t": float(t), "robot": int(robot), "kind": kind, "detail": detail}
+        )
+
+    def _cast_subset(self, geom, li, px, py, dx, dy):
+        """Exact casts of single rays, one per (live run ``li``, ray)."""
+        return _cast(geom.take(li), px[None], py[None], dx[None], dy[None])[0]
+
+    def _leader_gather(self):
+        """Flat indices of each robot's assigned leader, and which robots have one."""
+        has = self.lidx >= 0
+        flat = np.arange(len(self.run))[:, None] * self.N + np.maximum(self.lidx, 0)
+        return flat, has
+
+    # -- one step's pieces ------------------------------------------------------------------
+    def _refill(self):
+        c, n, k = self.cfg.noise_chunk, self.N, self.K
+        for li, r in enumerate(self.run):
+            g_sensor, g_drop, g_act = self.rng[r]
+            if self.buf_gauss is not None:
+                self.buf_gauss[li] = g_sensor.standard_normal((c, n, k))
+            if self.buf_unif is not None:
+                self.buf_unif[li] = g_drop.random((c, n, k))
+            if self.buf_act is not None:
+                self.buf_act[li] = g_act.standard_normal((c, n, 2))
+
+    def _sense(self, k, sel=None):
+        cfg = self.cfg
+        if sel is None:
+            geom, pose, present = self.geom, self.pose, self.present
+        else:
+            geom = self.geom if self.shared else self.geom.take(sel)
+            pose, present = self.pose[sel], self.present[sel]
+        true = _ranges(geom, pose[..., :2], pose[..., 2], present, sensor=cfg.sensor,
+                       radius=cfg.robot_radius)  # fmt: skip
+        j = k % cfg.noise_chunk
+        pick = (lambda b: b[:, j]) if sel is None else (lambda b: b[sel, j])
+        gauss = None if self.buf_gauss is None else pick(self.buf_gauss)
+        uniform = None if self.buf_unif is None else pick(self.buf_unif)
+        ranges, valid = corrupt_ranges(true, gauss, uniform, sensor=cfg.sensor)
+        absent = ~present
+        ranges[absent] = cfg.sensor.max_range
+        valid &= ~absent[..., None]
+        return ranges, valid
+
+    def _observation(self, t):
+        flat, has = self._leader_gather()
+        visible = has & self.present.reshape(-1)[flat]
+        lp = self.pose.reshape(-1, 3)[flat] * visible[..., None]
+        lv = self.vel.reshape(-1, 2)[flat] * visible[..., None]
+        n_live = len(self.run)
+        return Observation(
+            t=np.full(n_live, t), dt=self.cfg.dt, pose=self.pose.copy(), velocity=self.vel.copy(),
+            ranges=self.ranges.copy(), valid=self.valid.copy(), target=self.target.copy(),
+            target_radius=self.target_r.copy(), role=self.roles.copy(),
+            leader_index=self.lidx.copy(), leader_pose=lp, leader_velocity=lv,
+            leader_visible=visible, a_d=self.a_d.copy(), phi_d=self.phi_d.copy(),
+            b=self.b.copy(), alive=self.present & ~self.crashed & ~self.stopped,
+            crashed=self.crashed.copy(), present=self.present.copy(),
+        )  # fmt: skip
+
+    def _apply_supervisor(self, obs, t):
+        roles, lidx = self.supervisor(obs, obs.role.copy(), obs.leader_index.copy())
+        roles, lidx = np.asarray(roles), np.asarray(lidx)
+        shape = (len(self.run), self.N)
+        if roles.shape != shape or lidx.shape != shape:
+            raise ValueError(
+                f"the supervisor must return `roles` and `leader_index` of shape {shape}, "
+                f"got {roles.shape} and {lidx.shape}"
+            )
+        if not np.isin(roles, (Role.LEADER, Role.FOLLOWER)).all():
+            raise ValueError(f"the supervisor's `roles` must be 0 or 1, got {np.unique(roles)}")
+        if ((lidx < -1) | (lidx >= self.N) | (lidx == np.arange(self.N))).any():
+            raise ValueError(
+                "the supervisor's `leader_index` must be -1 or another robot's index, "
+                f"got {np.unique(lidx)}"
+            )
+        changed = roles != self.roles
+        for li, i in zip(*np.nonzero(changed), strict=True):
+            old, new = Role(self.roles[li, i]).name, Role(roles[li, i]).name
+            self._event(li, t, i, "role-change", f"{old} -> {new}")
+            r = self.run[li]
+            if roles[li, i] == Role.LEADER and self.initial_roles[r, i] == Role.FOLLOWER:
+                if np.isnan(self.out["takeover_t"][r]):
+                    self.out["takeover_t"][r] = t
+        self.roles = roles.astype(self.roles.dtype)
+        self.lidx = lidx.astype(self.lidx.dtype)
+
+    def _fail_leaders(self, t):
+        mode = self.cfg.leader_failure
+        who = (self.roles == Role.LEADER) & self.present & ~self.crashed
+        for li, i in zip(*np.nonzero(who), strict=True):
+            if mode == "stop":
+                self.stopped[li, i] = True
+            else:
+                self.present[li, i] = False
+            self.vel[li, i] = 0.0
+            self.out["leader_failed"][self.run[li]] = True
+            self._event(li, t, i, "leader-failure", mode)
+
+    def _move(self, v, omega, t):
+        cfg, rad, n = self.cfg, self.cfg.robot_radius, self.N
+        p0 = self.pose
+        new = unicycle_step(p0, v=v, omega=omega, dt=cfg.dt)
+        mx, my = new[..., 0] - p0[..., 0], new[..., 1] - p0[..., 1]
+        length = np.hypot(mx, my)
+
+        # World: broad phase on the distance table, exact cast of the rest.
+        tau_w = np.ones(v.shape)
+        need = (length > 0) & (self.d_table - self.table.error - length <= rad + 1e-6)
+        if need.any():
+            li, ri = np.nonzero(need)
+            ln = length[li, ri]
+            hit = self._cast_subset(self.geom_grown, li, p0[li, ri, 0], p0[li, ri, 1],
+                                    mx[li, ri] / ln, my[li, ri] / ln)  # fmt: skip
+            tau_w[li, ri] = np.minimum(hit / ln, 1.0)
+
+        # Robots, in relative motion, with the runs on the last axis: arrays (N, N, L).
+        tau = tau_w
+        if n > 1:
+            pt = np.ascontiguousarray(self.present.T)
+            pairs = pt[None, :] & pt[:, None] & self.off_diagonal[:, :, None]
+            x0, y0, mxt, myt, tw = (np.ascontiguousarray(a.T) for a in
+                                    (p0[..., 0], p0[..., 1], mx, my, tau_w))  # fmt: skip
+            tau_p = _pair_toi(x0, y0, mxt, myt, rad, pairs)
+            tau_p[tau_p >= np.minimum(tw[None, :], tw[:, None])] = np.inf
+            tt = np.minimum(tw, _reduce_robots(np.minimum, tau_p, axis=1))
+            for _ in range(n if (tt < 1.0).any() else 0):
+                # Everyone against the final positions of the robots that stop this step,
+                # held still for the whole step (conservative: final discs never overlap).
+                stopping = tt < 1.0
+                sx, sy = (
+                    np.where(stopping, x0 + tt * mxt, x0),
+                    np.where(stopping, y0 + tt * myt, y0),
+                )
+                smx, smy = np.where(stopping, 0.0, mxt), np.where(stopping, 0.0, myt)
+                t_static = _pair_toi(sx, sy, smx, smy, rad, pairs & stopping[None, :])
+                t_static = _reduce_robots(np.minimum, t_static, axis=1)
+                sooner = t_static < tt - 1e-12
+                if not sooner.any():
+                    break
+                tt = np.where(sooner, t_static, tt)
+            tau = tt.T
+        crash = tau < 1.0
+        if crash.any():
+            li, ri = np.nonzero(crash)
+            tc = tau[li, ri]
+            ln = length[li, ri]
+            back = np.where(ln > 0, _CONTACT_BACKOFF_PX / np.maximum(ln, 1e-300), 0.0)
+            f = np.clip(tc - back, 0.0, 1.0)
+            new[li, ri, 0] = p0[li, ri, 0] + f * mx[li, ri]
+            new[li, ri, 1] = p0[li, ri, 1] + f * my[li, ri]
+            new[li, ri, 2] = wrap_angle(p0[li, ri, 2] + tc * omega[li, ri] * cfg.dt)
+            mx[li, ri] = new[li, ri, 0] - p0[li, ri, 0]
+            my[li, ri] = new[li, ri, 1] - p0[li, ri, 1]
+            length[li, ri] = np.hypot(mx[li, ri], my[li, ri])
+        self.path += length
+        self.pose = new
+        self.vel = np.stack([v, omega], axis=-1)
+        fresh = crash & ~self.crashed
+        if crash.any():
+            self.vel[crash] = 0.0
+        for li, i in zip(*np.nonzero(fresh), strict=True):
+            r = self.run[li]
+            self.crashed[li, i] = True
+            self.out["n_crash"][r] += 1
+            kind = "robot-collision" if tau[li, i] < tau_w[li, i] else "crash"
+            if kind == "robot-collision":
+                self.out["n_robot_crash"][r] += 1
+            self._event(li, t + tau[li, i] * cfg.dt, i, kind)
+            if self.roles[li, i] == Role.LEADER:
+                self.out["leader_failed"][r] = True
+                if cfg.crashed_leader == "disappear":
+                    self.present[li, i] = False
+                    self._event(li, t + tau[li, i] * cfg.dt, i, "leader-failure", "disappear")
+        return fresh, length > 0
+
+    def _measure(self, moved=None):
+        """Clearance, robot gaps and formation error at the current poses."""
+        rad, pose, present = self.cfg.robot_radius, self.pose, self.present
+        x, y, th = pose[..., 0], pose[..., 1], pose[..., 2]
+        d = self.table.lookup(self.tix[self.run], x, y)
+        self.d_table = d  # the next step's broad phase starts from these poses
+        d = d.copy()
+        near = d - self.table.error < _EXACT_CLEARANCE_BAND_PX + rad
+        if moved is not None:
+            near &= moved  # a robot that did not move keeps its clearance
+            d[~moved] = np.inf
+        if near.any():
+            li, ri = np.nonzero(near)
+            d[li, ri] = _distance(self.geom.take(li), x[li, ri][None], y[li, ri][None])[0]
+        d[~present] = np.inf
+        gap = _reduce_robots(np.minimum, np.maximum(d - rad, 0.0))
+        np.minimum(self.min_clear, gap, out=self.min_clear)
+        if self.N == 1:
+            return
+        xt, yt, pt = (np.ascontiguousarray(a.T) for a in (x, y, present))
+        dd = np.hypot(xt[:, None] - xt[None, :], yt[:, None] - yt[None, :]) - 2 * rad
+        dd[~(pt[:, None] & pt[None, :] & self.off_diagonal[:, :, None])] = np.inf
+        dd = _reduce_robots(np.minimum, _reduce_robots(np.minimum, dd, axis=0), axis=0)
+        np.minimum(self.min_gap, np.maximum(dd, 0.0), out=self.min_gap)
+        # Formation error: each follower's offset point against its desired point.
+        flat, has = self._leader_gather()
+        both = has & present & present.reshape(-1)[flat]
+        lx, ly, lth = x.reshape(-1)[flat], y.reshape(-1)[flat], th.reshape(-1)[flat]
+        ang = self.phi_d + lth
+        ex = x + self.b * np.cos(th) - lx - self.a_d * np.cos(ang)
+        ey = y + self.b * np.sin(th) - ly - self.a_d * np.sin(ang)
+        e2 = ex * ex + ey * ey
+        e2[~both] = 0.0
+        self.ferr_sum += _reduce_robots(np.add, e2)
+        self.ferr_n += _reduce_robots(np.add, both.astype(np.int64))
+
+    def _finished(self, k, crash):
+        """Mark the runs that end after step ``k``; return the mask over live runs."""
+        cfg = self.cfg
+        leads = (self.roles == Role.LEADER) & self.present
+        dx = self.pose[..., 0] - self.target[:, 0, None]
+        dy = self.pose[..., 1] - self.target[:, 1, None]
+        success = _reduce_robots(
+            np.logical_or, leads & (np.hypot(dx, dy) <= self.target_r[:, None])
+        )
+        movable = _reduce_robots(np.logical_or, self.present & ~self.crashed & ~self.stopped)
+        collided = _reduce_robots(np.logical_or, crash) & cfg.end_on_collision
+        over = success | ~movable | collided | (k >= cfg.n_steps_max)
+        for li in np.nonzero(over)[0]:
+            r = self.run[li]
+            if success[li]:
+                self.out["outcome"][r], self.out["success_t"][r] = "success", k * cfg.dt
+            elif collided[li]:
+                self.out["outcome"][r] = "collision"
+            elif not movable[li]:
+                self.out["outcome"][r] = "stalled"
+            kind = "collision-end" if self.out["outcome"][r] == "collision" else None
+            self._event(li, k * cfg.dt, -1, kind or self.out["outcome"][r])
+        return over
+
+    # -- records ----------------------------------------------------------------------------
+    _LIVE = ("pose", "vel", "crashed", "stopped", "present", "roles", "lidx", "a_d", "phi_d",
+             "b", "target", "target_r", "path", "min_clear", "min_gap", "ferr_sum", "ferr_n",
+             "nonfinite", "ranges", "valid", "cmd", "d_table", "buf_gauss", "buf_unif",
+             "buf_act")  # fmt: skip
+
+    def _scatter(self, names):
+        """Write live arrays into their full-batch copies (for the records)."""
+        for name in names:
+            val = getattr(self, name)
+            if name not in self.full:
+                self.full[name] = np.zeros((self.R, *val.shape[1:]), val.dtype)
+            self.full[name][self.run] = val
+
+    def _sample_state(self):
+        if self.record:
+            self._scatter(("pose", "vel", "crashed", "present"))
+            for key, name in (("poses", "pose"), ("velocity", "vel"), ("crashed", "crashed"),
+                              ("present", "present")):  # fmt: skip
+                self.tracks[key].append(self.full[name].copy())
+
+    def _sample_readings(self):
+        if self.record:
+            self._scatter(("ranges", "valid", "roles", "lidx"))
+            for key, name in (("ranges", "ranges"), ("valid", "valid"), ("roles", "roles"),
+                              ("leader_index", "lidx")):  # fmt: skip
+                self.tracks[key].append(self.full[name].copy())
+
+    def _drop(self, over):
+        """Flush finished runs to the global arrays and keep only the live ones."""
+        done = self.run[over]
+        for name in ("path", "min_clear", "min_gap", "ferr_sum", "ferr_n", "nonfinite", "roles",
+                     "present"):  # fmt: skip
+            self.final.setdefault(name, {}).update(zip(done.tolist(), getattr(self, name)[over],
+                                                       strict=True))  # fmt: skip
+        keep = ~over
+        for name in self._LIVE:
+            val = getattr(self, name)
+            if val is not None:
+                setattr(self, name, val[keep])
+        if not self.shared:
+            self.geom = self.geom.take(keep)
+            self.geom_grown = self.geom_grown.take(keep)
+        self.run = self.run[keep]
+        return keep
+
+    # -- the loop ---------------------------------------------------------------------------
+    def run_all(self):
+        cfg = self.cfg
+        l_state = self.leader.init_state(self.R, self.N)
+        f_state = self.follower.init_state(self.R, self.N)
+        noisy = any(b is not None for b in (self.buf_gauss, self.buf_unif, self.buf_act))
+        self._sample_state()
+        self._measure()
+        k = 0
+        while len(self.run):
+            t = k * cfg.dt
+            if noisy and k % cfg.noise_chunk == 0:
+                self._refill()
+            if (cfg.leader_fails_at is not None and not self.failure_done
+                    and t >= cfg.leader_fails_at - 1e-9):  # fmt: skip
+                self._fail_leaders(t)
+                self.failure_done = True
+            self.ranges, self.valid = self._sense(k)
+            obs = self._observation(t)
+            if self.supervisor is not None:
+                self._apply_supervisor(obs, t)
+                obs = self._observation(t)
+            self._sample_readings()
+            shape = (len(self.run), self.N)
+            vl, wl, l_state = self.leader(obs, l_state)
+            vf, wf, f_state = self.follower(obs, f_state)
+            vl, wl = _check_commands(vl, wl, shape, "leader")
+            vf, wf = _check_commands(vf, wf, shape, "follower")
+            lead = self.roles == Role.LEADER
+            v_cmd, w_cmd = np.where(lead, vl, vf), np.where(lead, wl, wf)
+            bad_v, bad_w = ~np.isfinite(v_cmd), ~np.isfinite(w_cmd)
+            if bad_v.any() or bad_w.any():
+                self.nonfinite += bad_v.sum(axis=1) + bad_w.sum(axis=1)  # rare: no hurry
+                v_cmd, w_cmd = np.where(bad_v, 0.0, v_cmd), np.where(bad_w, 0.0, w_cmd)
+            if self.record:
+                self.cmd = np.stack([v_cmd, w_cmd], axis=-1)
+                self._scatter(("cmd",))
+                self.tracks["commands"].append(self.full["cmd"].copy())
+
+            # Actuators: limits, then noise; robots that cannot move stay put.
+            v_prev, w_prev = self.vel[..., 0], self.vel[..., 1]
+            dv, dw = cfg.accel_max * cfg.dt, cfg.alpha_max * cfg.dt
+            v = np.clip(np.clip(v_cmd, cfg.v_min, cfg.v_max), v_prev - dv, v_prev + dv)
+            w = np.clip(np.clip(w_cmd, -cfg.omega_max, cfg.omega_max), w_prev - dw, w_prev + dw)
+            if self.buf_act is not None:
+                z = self.buf_act[:, k % cfg.noise_chunk]
+                v = v * (1.0 + cfg.actuator_noise * z[..., 0])
+                w = w * (1.0 + cfg.actuator_noise * z[..., 1])
+            alive = obs.alive
+            v[~alive] = 0.0
+            w[~alive] = 0.0
+            crash, moved = self._move(v, w, t)
+
+            k += 1
+            self.out["steps"][self.run] = k
+            self._sample_state()
+            self._measure(moved=moved | crash)
+            over = self._finished(k, crash)
+            if over.any():
+                # The final sample's readings (what a controller would see next).
+                self.ranges[over], self.valid[over] = self._sense(k, sel=np.nonzero(over)[0])
+                if self.record:
+                    self._scatter(("ranges", "valid"))
+                keep = self._drop(over)
+                l_state = {key: val[keep] for key, val in l_state.items()}
+                f_state = {key: val[keep] for key, val in f_state.items()}
+        self._sample_readings_final()
+        return self._result()
+
+    def _sample_readings_final(self):
+        if self.record:
+            for key, name in (("ranges", "ranges"), ("valid", "valid"), ("roles", "roles"),
+                              ("leader_index", "lidx")):  # fmt: skip
+                self.tracks[key].append(self.full[name].copy())
+
+    def _result(self):
+        cfg, r, n = self.cfg, self.R, self.N
+
+        def final(name):
+            d = self.final[name]
+            return np.stack([d[i] for i in range(r)])
+
+        if self.record:
+            arrays = {key: np.stack(val) for key, val in self.tracks.items()}
+            arrays["roles"] = arrays["roles"].astype(np.int8)
+            arrays["leader_index"] = arrays["leader_index"].astype(np.int8)
+        else:
+            arrays = {key: np.zeros((0, r, n)) for key in _TRACKS}
+        roles, present, path = final("roles"), final("present"), final("path")
+        final_leader = np.argmax((roles == Role.LEADER) & present, axis=1)
+        ferr_n, ferr_sum, min_gap = final("ferr_n"), final("ferr_sum"), final("min_gap")
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rmse = np.where(ferr_n > 0, np.sqrt(ferr_sum / ferr_n), np.nan)
+        o = self.out
+        success = o["outcome"] == "success"
+        summary = {
+            "run": np.arange(r),
+            "seed": np.array(self.seeds),
+            "world": [w.name for w in self.worlds],
+            "outcome": o["outcome"].astype(str),
+            "success": success,
+            "success_without_collision": success & (o["n_crash"] == 0),
+            "time_to_target_s": o["success_t"],
+            "steps": o["steps"],
+            "t_end_s": o["steps"] * cfg.dt,
+            "collisions": o["n_crash"],
+            "robot_collisions": o["n_robot_crash"],
+            "min_clearance_px": final("min_clear"),
+            "min_robot_gap_px": np.where(np.isfinite(min_gap), min_gap, np.nan),
+            "formation_rmse_px": rmse,
+            "path_length_px": path[np.arange(r), final_leader],
+            "leader_failed": o["leader_failed"],
+            "takeover_time_s": o["takeover_t"],
+            "nonfinite_commands": final("nonfinite"),
+        }
+        events = pd.DataFrame(self.events, columns=["run", "t", "robot", "kind", "detail"])
+        events = events.sort_values(["run", "t"], kind="stable").reset_index(drop=True)
+        return SimResult(
+            config=cfg, seeds=np.array(self.seeds), world_names=tuple(w.name for w in self.worlds),
+            dt=cfg.dt, steps=o["steps"].copy(), events=events, _summary=summary, **arrays,
+        )  # fmt: skip
+
+
+_TRACKS = ("poses", "velocity", "commands", "ranges", "valid", "roles", "leader_index",
+           "crashed", "present")  # fmt: skip
