@@ -62,6 +62,11 @@ DEFAULT_ELLIPSE_SEGMENTS = 32
 #: by round-off. For a segment of length L it admits ``s`` outside [0, 1] by about 1e-9 / L^2.
 _Q_TOL = 1e-9
 
+#: A ray whose direction crosses a segment's with ``|d x e|`` below this (px) counts as
+#: parallel to it and misses it: a ray running exactly along a wall sees the wall's end only
+#: through the segment that meets it there (for polygons, the next edge).
+_PARALLEL_TOL = 1e-9
+
 #: Extension of every segment at both ends in the float32 sensing kernel, px.
 _FAST_EXTEND_PX = 1e-3
 
@@ -887,6 +892,8 @@ def _segment_hits(ax, ay, ex, ey, axe, px, py, dx, dy):
     For a ray ``p + t d`` and a segment ``a + s e``: ``den = d x e``,
     ``t = ((a - p) x e) / den`` and ``s = ((a - p) x d) / den``; a hit needs ``0 <= s <= 1``,
     tested without division as ``sn (den - sn) >= 0`` on the numerator ``sn``, and ``t >= 0``.
+    In float64 a (nearly) parallel pair, ``|den| <= _PARALLEL_TOL``, is a miss; the float32
+    sensing pass skips that test (exactly collinear rays are of measure zero).
     ``px, py`` may have a length-1 axis where ``dx, dy`` do not (rays sharing an origin): the
     origin-only numerator is then computed once per origin.
     """
@@ -900,9 +907,15 @@ def _segment_hits(ax, ay, ex, ey, axe, px, py, dx, dy):
         sn -= dx * ay
         sn -= px * dy - py * dx  # (a - p) x d
         t = np.divide(tn, den)
+        exact = den.dtype == np.float64
+        if exact:  # a ray (nearly) parallel to a segment misses it: no 0/0 junk
+            ok = np.abs(den) > _PARALLEL_TOL
         np.subtract(den, sn, out=den)
         den *= sn  # >= 0 exactly when s in [0, 1]
-    ok = den >= (-_Q_TOL if den.dtype == np.float64 else 0.0)
+    if exact:
+        ok &= den >= -_Q_TOL
+    else:
+        ok = den >= 0.0
     ok &= t >= 0.0
     t[~ok] = np.inf
     return t
