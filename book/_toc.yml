@@ -5,6 +5,7 @@ parts:
   - caption: The reproduction
     chapters:
       - file: notebooks/00_setting
+      - file: notebooks/03_worlds
   - caption: Accounting
     chapters:
       - file: book/scorecard

@@ -6,7 +6,7 @@ land, ``kinematics`` (Eqs 1-16), ``fuzzy`` (Eqs 17-23, Table 1), ``world`` and `
 This module re-exports the public names and does nothing else.
 """
 
-from formation import constants, kinematics
+from formation import constants, kinematics, sensors, sim, world
 
-__all__ = ["__version__", "constants", "kinematics"]
+__all__ = ["__version__", "constants", "kinematics", "sensors", "sim", "world"]
 __version__ = "0.1.0"

@@ -277,6 +277,31 @@ class Formation:
             b=(float(b),) * n,
         )
 
+    @classmethod
+    def from_world(cls, world, n_followers=1):
+        """A column of ``n_followers`` at the world's ``[formation]`` defaults.
+
+        Parameters
+        ----------
+        world : formation.world.World
+            Supplies ``a_d``, ``phi_d`` and ``b``.
+        n_followers : int
+            Number of followers, >= 0.
+
+        Returns
+        -------
+        Formation
+            The chain behind the leader.
+
+        Examples
+        --------
+        >>> from formation.world import load_world
+        >>> Formation.from_world(load_world("open")).start_poses([100, 300, 0]).round(6).tolist()
+        [[100.0, 300.0, 0.0], [30.0, 300.0, 0.0]]
+        """
+        d = world.formation
+        return cls.column(n_followers, a_d=d.a_d, phi_d=d.phi_d, b=d.b)
+
     def start_poses(self, leader_pose):
         """Place every robot at its desired spot behind its leader, all with one heading.
 
@@ -791,8 +816,7 @@ def simulate(
     n_runs = len(seeds)
     worlds = _as_worlds(world_or_worlds, n_runs)
     if isinstance(formation, int):
-        d = worlds[0].formation
-        formation = Formation.column(formation, a_d=d.a_d, phi_d=d.phi_d, b=d.b)
+        formation = Formation.from_world(worlds[0], formation)
     if not isinstance(formation, Formation):
         raise TypeError(f"`formation` must be an int or a Formation, got {formation!r}")
     for name, ctrl in (("leader", leader), ("follower", follower)):

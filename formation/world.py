@@ -37,6 +37,7 @@ __all__ = [
     "FormationDefaults",
     "GridWorld",
     "World",
+    "compare_casters",
     "disc_clearance",
     "environments_dir",
     "grid_ray_cast",
@@ -766,7 +767,7 @@ class _Geometry:
 
     @cached_property
     def fast(self):
-        """float32 segment terms for the sensing kernel (see :func:`_cast` with ``fast``).
+        """float32 segment and circle terms for the sensing kernel (:func:`_cast`, ``fast``).
 
         Coordinates are taken relative to the area's centre (halving their magnitude), and
         every segment is extended by ``_FAST_EXTEND_PX`` at both ends so that a ray through a
@@ -780,18 +781,25 @@ class _Geometry:
         ex, ey = self.ex * (1 + 2 * grow), self.ey * (1 + 2 * grow)
         f = np.float32
         return (ox, oy, ax.astype(f), ay.astype(f), ex.astype(f), ey.astype(f),
-                (ax * ey - ay * ex).astype(f))  # fmt: skip
+                (ax * ey - ay * ex).astype(f), (self.cx - ox).astype(f),
+                (self.cy - oy).astype(f), self.cr.astype(f))  # fmt: skip
 
     def lift(self, ndim):
         """The same geometry with primitive arrays shaped (P, 1, ..., 1, Rw), ndim + 1 axes."""
+        cache = self.__dict__.setdefault("_lifted", {})
+        if ndim not in cache:
+            cache[ndim] = self._lift(ndim)
+        return cache[ndim]
+
+    def _lift(self, ndim):
         up = lambda a: a.reshape(a.shape[0], *([1] * (ndim - 1)), a.shape[-1])  # noqa: E731
         lifted = _Geometry(
             *(up(a) for a in (self.ax, self.ay, self.ex, self.ey, self.axe)),
             *(up(a) for a in (self.cx, self.cy, self.cr)),
             self.xmin, self.xmax, self.ymin, self.ymax,
         )  # fmt: skip
-        ox, oy, *seg = self.fast
-        lifted.__dict__["fast"] = (up(ox), up(oy), *(up(a) for a in seg))
+        ox, oy, *rest = self.fast
+        lifted.__dict__["fast"] = (up(ox), up(oy), *(up(a) for a in rest))
         return lifted
 
     def take(self, runs):
@@ -866,17 +874,18 @@ def _cast_box(g: _Geometry, px, py, dx, dy):
     return np.maximum(np.fmin(tx, ty), 0.0)
 
 
-def _cast_circles(g: _Geometry, px, py, dx, dy):
+def _cast_circles(g: _Geometry, px, py, dx, dy, circles=None):
     # Nearest root t = b - sqrt(b^2 - |c - p|^2 + r^2) with b = d . (c - p); NaN (a miss)
     # or a negative root (behind, or the origin inside) counts as no hit.
-    if g.cx.shape[0] == 0:
+    cx, cy, cr = (g.cx, g.cy, g.cr) if circles is None else circles
+    if cx.shape[0] == 0:
         return np.full(np.broadcast_shapes(px.shape, dx.shape), np.inf)
-    rx, ry = g.cx - px, g.cy - py
+    rx, ry = cx - px, cy - py
     b = rx * dx
     b += ry * dy
     cc = rx * rx
     cc += ry * ry
-    cc -= g.cr * g.cr
+    cc -= cr * cr
     with np.errstate(invalid="ignore"):
         disc = b * b
         disc -= cc
@@ -926,26 +935,29 @@ def _cast(g: _Geometry, px, py, dx, dy, *, fast=False):
 
     Ray arrays have the runs last, (..., R), broadcast against the world's ``Rw``; origins may
     keep length-1 axes where several rays share them. Everything is float64 and exact except,
-    with ``fast``, the search over segments, done in float32 on segments extended by
-    ``_FAST_EXTEND_PX``: its distances differ from the exact ones by about 1e-4 px (float32
-    round-off on coordinates of a few hundred px), more only for rays grazing a segment
-    nearly parallel to it, and a ray passing within 1e-3 px of a wall's free end counts as a
-    hit.
+    with ``fast``, segments and circles, done in float32 (coordinates relative to the area's
+    centre, segments extended by ``_FAST_EXTEND_PX``): their distances differ from the exact
+    ones by about 1e-4 px (float32 round-off on coordinates of a few hundred px), more only
+    for rays grazing a segment or a circle, and a ray passing within 1e-3 px of a wall's free
+    end counts as a hit. The area's boundary stays float64.
     """
     ndim = max(np.ndim(px), np.ndim(dx))
     if ndim != 2:  # give the primitive arrays (P, 1, ..., 1, Rw) to match the rays
         g = g.lift(ndim)
-    t = np.minimum(_cast_box(g, px, py, dx, dy), _cast_circles(g, px, py, dx, dy))
-    if g.ax.shape[0] == 0:
-        return t
+    t = _cast_box(g, px, py, dx, dy)
     if fast:
-        ox, oy, ax, ay, ex, ey, axe = g.fast
+        ox, oy, ax, ay, ex, ey, axe, cx, cy, cr = g.fast
         f = np.float32
-        hits = _segment_hits(ax, ay, ex, ey, axe, (px - ox[0]).astype(f), (py - oy[0]).astype(f),
-                             dx.astype(f), dy.astype(f))  # fmt: skip
-    else:
-        hits = _segment_hits(g.ax, g.ay, g.ex, g.ey, g.axe, px, py, dx, dy)
-    return np.minimum(t, hits.min(axis=0))
+        px, py = (px - ox[0]).astype(f), (py - oy[0]).astype(f)
+        dx, dy = dx.astype(f), dy.astype(f)
+        t = np.minimum(t, _cast_circles(g, px, py, dx, dy, circles=(cx, cy, cr)))
+        if ax.shape[0]:
+            t = np.minimum(t, _segment_hits(ax, ay, ex, ey, axe, px, py, dx, dy).min(axis=0))
+        return t
+    t = np.minimum(t, _cast_circles(g, px, py, dx, dy))
+    if g.ax.shape[0]:
+        t = np.minimum(t, _segment_hits(g.ax, g.ay, g.ex, g.ey, g.axe, px, py, dx, dy).min(0))
+    return t
 
 
 def ray_cast(world: World, origins, angles, *, max_range=np.inf, radius=0.0):
@@ -1187,6 +1199,53 @@ def grid_ray_cast(grid: GridWorld, origins, angles, *, max_range=np.inf):
     cap = max_range if math.isfinite(max_range) else 2.0 * sum(grid.size) + 1.0
     t = _traverse(grid.occupied, grid.resolution, px, py, np.cos(ang), np.sin(ang), cap)
     return np.minimum(t, max_range).reshape(shape)
+
+
+def compare_casters(world: World, rng: np.random.Generator, *, n_rays=2000, resolution=1.0,
+                    max_range=constants.SENSOR_MAX_RANGE_PX, clearance=2.0):  # fmt: skip
+    """Cast the same random rays with both casters: the segment world and its rasterisation.
+
+    Parameters
+    ----------
+    world : World
+        The world.
+    rng : numpy.random.Generator
+        Draws the origins (uniform over the free area) and directions (uniform).
+    n_rays : int
+        Number of rays.
+    resolution : float
+        Cell side of the rasterisation, px.
+    max_range : float
+        Range cap of both casters, px.
+    clearance : float
+        Origins keep at least this distance from geometry, px (so their cell is free).
+
+    Returns
+    -------
+    dict of ndarray
+        ``origins (n, 2)``, ``angles (n,)``, ``segment (n,)`` and ``grid (n,)`` distances, and
+        ``grid_point_gap (n,)``: the distance from the grid's hit point to the segment world's
+        geometry (at most the cell diagonal for a ray that hits).
+
+    Examples
+    --------
+    >>> out = compare_casters(load_world("open"), np.random.default_rng(0), n_rays=50)
+    >>> bool(np.all(out["grid"] <= out["segment"] + 1e-9))
+    True
+    """
+    grid = rasterise(world, resolution=resolution)
+    pts = np.zeros((0, 2))
+    while len(pts) < n_rays:
+        cand = rng.uniform([0, 0], [world.width, world.height], size=(2 * n_rays, 2))
+        pts = np.concatenate([pts, cand[disc_clearance(world, cand, radius=clearance) > 0]])
+    origins = pts[:n_rays]
+    angles = rng.uniform(-np.pi, np.pi, n_rays)
+    seg = ray_cast(world, origins, angles, max_range=max_range)
+    grd = grid_ray_cast(grid, origins, angles, max_range=max_range)
+    d = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    gap = np.abs(disc_clearance(world, origins + grd[:, None] * d, radius=0.0))
+    return {"origins": origins, "angles": angles, "segment": seg, "grid": grd,
+            "grid_point_gap": gap}  # fmt: skip
 
 
 def _supercover(occ, res, seg):

@@ -4,4 +4,12 @@ One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported 
 function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
-__all__: list[str] = []
+from formation.plotting.world import (
+    draw_grid,
+    draw_robots,
+    draw_sensor_rays,
+    draw_trajectories,
+    draw_world,
+)
+
+__all__ = ["draw_grid", "draw_robots", "draw_sensor_rays", "draw_trajectories", "draw_world"]
