@@ -130,32 +130,35 @@ def _robot_hits(xt, yt, present_t, dx, dy, radius):
     """Distance from each robot's centre along its rays to the other robots' discs.
 
     Runs last: xt, yt, present_t (N, R), dx/dy (N, K, R) -> (N, K, R); a robot never sees
-    itself or an absent robot.
+    itself or an absent robot. The loop runs over offsets ``j``: robot ``i`` against robot
+    ``(i + j) mod N``, so every array stays (N, K, R) and no self-pair is computed.
     """
     n = xt.shape[0]
-    rx = (xt[None, :] - xt[:, None])[:, :, None, :]  # (N_i, N_j, 1, R)
-    ry = (yt[None, :] - yt[:, None])[:, :, None, :]
-    b = rx * dx[:, None]
-    b += ry * dy[:, None]  # (N_i, N_j, K, R)
-    cc = rx * rx + ry * ry - radius * radius
-    with np.errstate(invalid="ignore"):
-        t = b - np.sqrt(b * b - cc)
-    ok = t >= 0
-    ok &= (present_t[None, :] & ~np.eye(n, dtype=bool)[:, :, None])[:, :, None, :]
-    t[~ok] = np.inf
-    out = t[:, 0]
-    for j in range(1, n):  # loop: numpy's reduction over a short middle axis is slow
-        out = np.minimum(out, t[:, j])
+    out = np.full(dx.shape, np.inf)
+    for j in range(1, n):
+        other = (np.arange(n) + j) % n
+        rx, ry = (xt[other] - xt)[:, None], (yt[other] - yt)[:, None]  # (N, 1, R)
+        b = rx * dx
+        b += ry * dy
+        cc = rx * rx + ry * ry - radius * radius
+        with np.errstate(invalid="ignore"):
+            t = b - np.sqrt(b * b - cc)
+        t[~((t >= 0) & present_t[other][:, None])] = np.inf
+        np.minimum(out, t, out=out)
     return out
 
 
-def _ranges(geometry, xy, theta, present, *, sensor, radius):
+def _ranges(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
     """Noise-free readings (R, N, K) from compiled geometry (see :func:`read_ranges`).
 
     The segment search runs in float32 (``formation.world._cast`` with ``fast=True``).
+    ``cos_sin`` may pass ``(cos(theta), sin(theta))`` already computed by the caller.
     """
-    ang = theta.T[:, None, :] + np.asarray(sensor.angles)[None, :, None]  # (N, K, R)
-    dx, dy = np.cos(ang), np.sin(ang)
+    # Directions (N, K, R): the heading's cos and sin, rotated by each sensor's angle.
+    c, s = (np.cos(theta), np.sin(theta)) if cos_sin is None else cos_sin
+    c, s = c.T[:, None, :], s.T[:, None, :]
+    ca, sa = np.cos(sensor.angles)[None, :, None], np.sin(sensor.angles)[None, :, None]
+    dx, dy = c * ca - s * sa, s * ca + c * sa
     xt, yt = np.ascontiguousarray(xy[..., 0].T), np.ascontiguousarray(xy[..., 1].T)
     # Rays as (N, K, R): the K rays of a robot share their origin (an axis of length 1).
     t = _cast(geometry, xt[:, None, :], yt[:, None, :], dx, dy, fast=True)

@@ -328,6 +328,8 @@ class Formation:
 class Observation:
     """What the controllers see at one control step; every array has the runs first.
 
+    Every array is read-only: a controller cannot change the simulator's state through it.
+
     Attributes
     ----------
     t : (R,) ndarray
@@ -387,6 +389,13 @@ class Observation:
     alive: np.ndarray
     crashed: np.ndarray
     present: np.ndarray
+
+    def __post_init__(self):
+        for name, value in vars(self).items():
+            if isinstance(value, np.ndarray):
+                view = value.view()
+                view.flags.writeable = False
+                object.__setattr__(self, name, view)
 
     @property
     def n_runs(self) -> int:
@@ -584,7 +593,7 @@ class SimResult:
             - ``collisions``: robots that crashed (world or robot contact), and
               ``robot_collisions``: those that crashed into another robot;
             - ``min_clearance_px``: smallest gap between a present robot's rim and the world
-              over the run (exact below 20 px, within 2.9 px above: see Notes of
+              over the run (exact below 20 px, within 1.5 px above: see Notes of
               :func:`simulate`), 0 at a contact;
             - ``min_robot_gap_px``: smallest rim-to-rim gap between present robots, NaN with
               one robot;
@@ -626,8 +635,9 @@ def _distance(g: _Geometry, px, py):
 class _Table:
     """Exact distances to the geometry on a grid of nodes, one grid per distinct world.
 
-    Bilinear interpolation of a 1-Lipschitz function is within ``sqrt(2) h`` of it, so the
-    table gives lower and upper bounds on the true distance anywhere in the area.
+    The distance to the geometry is 1-Lipschitz, so its value at the node nearest a point
+    (at most ``h / sqrt(2)`` away) is within ``h / sqrt(2)`` of the point's own: the table
+    gives lower and upper bounds anywhere in the area.
     """
 
     def __init__(self, worlds):
@@ -647,40 +657,35 @@ class _Table:
             ]
             tables.append(np.concatenate(parts, axis=1).reshape(self.ny, self.nx))
         self.values = np.stack(tables).reshape(-1)
-        self.error = math.sqrt(2.0) * h
+        self.error = h / math.sqrt(2.0)
 
     def lookup(self, tables, x, y):
-        """Interpolated distance at points (x, y) of shape (L, N); ``tables`` (L,) picks the
-        world of each row."""
-        h = _TABLE_STEP_PX
-        fx = np.clip(x / h, 0.0, self.nx - 1.000001)
-        fy = np.clip(y / h, 0.0, self.ny - 1.000001)
-        ix, iy = np.floor(fx).astype(np.int64), np.floor(fy).astype(np.int64)
-        ux, uy = fx - ix, fy - iy
-        base = (tables[:, None] * self.ny + iy) * self.nx + ix
-        v = self.values
-        return (v[base] * (1 - ux) + v[base + 1] * ux) * (1 - uy) + (
-            v[base + self.nx] * (1 - ux) + v[base + self.nx + 1] * ux
-        ) * uy
+        """Distance at the node nearest each point (x, y) of shape (L, N); ``tables`` (L,)
+        picks the world of each row."""
+        inv = 1.0 / _TABLE_STEP_PX
+        ix = np.clip(np.rint(x * inv), 0, self.nx - 1).astype(np.intp)
+        iy = np.clip(np.rint(y * inv), 0, self.ny - 1).astype(np.intp)
+        base = (tables * (self.ny * self.nx))[:, None] + iy * self.nx + ix
+        return np.take(self.values, base)
 
 
-def _pair_toi(px, py, mx, my, radius, pairs):
-    """Earliest fraction in [0, 1] at which discs i and j touch, (N, N, L); inf for none.
+def _pair_toi(xi, yi, mxi, myi, xj, yj, mxj, myj, radius):
+    """Earliest fraction in [0, 1] at which discs i and j touch; inf for none.
 
-    Runs are on the last axis: robot ``i`` of run ``l`` moves from ``(px, py)[i, l]`` by
-    ``(mx, my)[i, l]``. With relative position ``dp`` and motion ``dm``, contact solves
-    ``|dp + tau dm| = 2 r``; only approaching pairs (``dp . dm < 0``) in ``pairs`` count.
+    Disc ``i`` moves from ``(xi, yi)`` by ``(mxi, myi)`` over the step, disc ``j`` likewise;
+    with relative position ``dp`` and motion ``dm``, contact solves ``|dp + tau dm| = 2 r``,
+    ``tau = (-b - sqrt(b^2 - a c)) / a`` with ``a = |dm|^2``, ``b = dp . dm`` and
+    ``c = |dp|^2 - 4 r^2``. Only approaching pairs (``b < 0``) count; a pair already touching
+    (``c <= 0``) and approaching touches at 0.
     """
-    dpx, dpy = px[None, :] - px[:, None], py[None, :] - py[:, None]
-    dmx, dmy = mx[None, :] - mx[:, None], my[None, :] - my[:, None]
+    dpx, dpy, dmx, dmy = xj - xi, yj - yi, mxj - mxi, myj - myi
     a = dmx * dmx + dmy * dmy
     b = dpx * dmx + dpy * dmy
     c = dpx * dpx + dpy * dpy - (2.0 * radius) ** 2
     with np.errstate(invalid="ignore", divide="ignore"):
         tau = (-b - np.sqrt(b * b - a * c)) / a
-    tau[c <= 0] = 0.0  # already touching: contact now, if approaching
-    ok = (tau >= 0) & (tau <= 1) & (b < 0) & pairs
-    tau[~ok] = np.inf
+    tau[c <= 0] = 0.0
+    tau[~((tau >= 0) & (tau <= 1) & (b < 0))] = np.inf
     return tau
 
 
@@ -787,10 +792,11 @@ def simulate(
     Robots spawned overlapping are rejected with a ValueError.
 
     *Broad phase.* A table of exact distances to the geometry every 2 px (one per distinct
-    world, built at set-up) bounds each robot's clearance within 2.9 px; only robots whose
-    bound allows a contact this step are cast, and the clearance is recomputed exactly below
-    20 px. The table decides only what to compute, never a result, except for
-    ``min_clearance_px`` above 20 px, which is the interpolated value.
+    world, built at set-up) bounds each robot's clearance: the value at the nearest node is
+    within 2 / sqrt(2) = 1.42 px of the true one. Only robots whose bound allows a contact this
+    step are cast, and the clearance is recomputed exactly below 20 px. The table decides only
+    what to compute, never a result, except for ``min_clearance_px`` above 20 px, which is the
+    nearest node's value.
 
     *Randomness.* Run ``r`` spawns three generators from ``SeedSequence(seeds[r])``: sensor
     noise, dropout and actuator noise, each drawn in chunks of ``noise_chunk`` steps. So a run
@@ -868,8 +874,8 @@ class _Simulation:
         self.a_d = np.array(formation.a_d)[None].repeat(r, 0)
         self.phi_d = np.array(formation.phi_d)[None].repeat(r, 0)
         self.b = np.array(formation.b)[None].repeat(r, 0)
+        self.cos_phi, self.sin_phi = np.cos(self.phi_d), np.sin(self.phi_d)
         self.initial_roles = self.roles.copy()
-        self.off_diagonal = ~np.eye(n, dtype=bool)
         self.run = np.arange(r)
 
         c = config.noise_chunk
@@ -892,6 +898,8 @@ class _Simulation:
         self.valid = np.ones((r, n, self.K), dtype=bool)
         self.cmd = np.zeros((r, n, 2))
         self.d_table = None
+        self.gather_cache = (None,)
+        self.pair_gap = np.zeros(r)  # smallest rim gap between robots of each run, px
 
         # Global results, filled as runs finish (or as events happen).
         self.out = {
@@ -944,10 +952,16 @@ class _Simulation:
         return _cast(geom.take(li), px[None], py[None], dx[None], dy[None])[0]
 
     def _leader_gather(self):
-        """Flat indices of each robot's assigned leader, and which robots have one."""
-        has = self.lidx >= 0
-        flat = np.arange(len(self.run))[:, None] * self.N + np.maximum(self.lidx, 0)
-        return flat, has
+        """Flat indices of each robot's assigned leader (into (L * N) arrays), for poses
+        (``* 3 + arange(3)``) and velocities, and which robots have a leader.
+
+        Cached until ``self.lidx`` is replaced (by the supervisor or by dropping runs)."""
+        if self.gather_cache[0] is not self.lidx:
+            has = self.lidx >= 0
+            flat = np.arange(len(self.run))[:, None] * self.N + np.maximum(self.lidx, 0)
+            self.gather_cache = (self.lidx, flat, has, flat[..., None] * 3 + np.arange(3),
+                                 flat[..., None] * 2 + np.arange(2))  # fmt: skip
+        return self.gather_cache[1:]
 
     # -- one step's pieces ------------------------------------------------------------------
     def _refill(self):
@@ -963,13 +977,13 @@ class _Simulation:
 
     def _sense(self, k, sel=None):
         cfg = self.cfg
-        if sel is None:
-            geom, pose, present = self.geom, self.pose, self.present
+        if sel is None:  # the heading's cos and sin come from _measure, at the same poses
+            geom, pose, present, cs = self.geom, self.pose, self.present, self.cos_sin
         else:
             geom = self.geom if self.shared else self.geom.take(sel)
-            pose, present = self.pose[sel], self.present[sel]
+            pose, present, cs = self.pose[sel], self.present[sel], None
         true = _ranges(geom, pose[..., :2], pose[..., 2], present, sensor=cfg.sensor,
-                       radius=cfg.robot_radius)  # fmt: skip
+                       radius=cfg.robot_radius, cos_sin=cs)  # fmt: skip
         j = k % cfg.noise_chunk
         pick = (lambda b: b[:, j]) if sel is None else (lambda b: b[sel, j])
         gauss = None if self.buf_gauss is None else pick(self.buf_gauss)
@@ -981,18 +995,18 @@ class _Simulation:
         return ranges, valid
 
     def _observation(self, t):
-        flat, has = self._leader_gather()
-        visible = has & self.present.reshape(-1)[flat]
-        lp = self.pose.reshape(-1, 3)[flat] * visible[..., None]
-        lv = self.vel.reshape(-1, 2)[flat] * visible[..., None]
-        n_live = len(self.run)
+        flat, has, idx3, idx2 = self._leader_gather()
+        visible = has & np.take(self.present.reshape(-1), flat)
+        lp = np.take(self.pose.reshape(-1), idx3) * visible[..., None]
+        lv = np.take(self.vel.reshape(-1), idx2) * visible[..., None]
+        # Read-only arrays: copies of what the simulator changes in place, views of the rest
+        # (replaced, never modified, between steps).
         return Observation(
-            t=np.full(n_live, t), dt=self.cfg.dt, pose=self.pose.copy(), velocity=self.vel.copy(),
-            ranges=self.ranges.copy(), valid=self.valid.copy(), target=self.target.copy(),
-            target_radius=self.target_r.copy(), role=self.roles.copy(),
-            leader_index=self.lidx.copy(), leader_pose=lp, leader_velocity=lv,
-            leader_visible=visible, a_d=self.a_d.copy(), phi_d=self.phi_d.copy(),
-            b=self.b.copy(), alive=self.present & ~self.crashed & ~self.stopped,
+            t=np.full(len(self.run), t), dt=self.cfg.dt, pose=self.pose, velocity=self.vel.copy(),
+            ranges=self.ranges.copy(), valid=self.valid.copy(), target=self.target,
+            target_radius=self.target_r, role=self.roles, leader_index=self.lidx,
+            leader_pose=lp, leader_velocity=lv, leader_visible=visible, a_d=self.a_d,
+            phi_d=self.phi_d, b=self.b, alive=self.present & ~self.crashed & ~self.stopped,
             crashed=self.crashed.copy(), present=self.present.copy(),
         )  # fmt: skip
 
@@ -1052,32 +1066,39 @@ class _Simulation:
                                     mx[li, ri] / ln, my[li, ri] / ln)  # fmt: skip
             tau_w[li, ri] = np.minimum(hit / ln, 1.0)
 
-        # Robots, in relative motion, with the runs on the last axis: arrays (N, N, L).
+        # Robots, in relative motion: robot i against robot (i + j) mod N for each offset j.
         tau = tau_w
-        if n > 1:
-            pt = np.ascontiguousarray(self.present.T)
-            pairs = pt[None, :] & pt[:, None] & self.off_diagonal[:, :, None]
-            x0, y0, mxt, myt, tw = (np.ascontiguousarray(a.T) for a in
-                                    (p0[..., 0], p0[..., 1], mx, my, tau_w))  # fmt: skip
-            tau_p = _pair_toi(x0, y0, mxt, myt, rad, pairs)
-            tau_p[tau_p >= np.minimum(tw[None, :], tw[:, None])] = np.inf
-            tt = np.minimum(tw, _reduce_robots(np.minimum, tau_p, axis=1))
-            for _ in range(n if (tt < 1.0).any() else 0):
+        # Pairs can only touch if some gap is within the two step lengths (broad phase).
+        if n > 1 and (self.pair_gap <= 2.0 * length.max() + 1e-9).any():
+            present = self.present
+            x0, y0 = p0[..., 0], p0[..., 1]
+            tau = tau_w.copy()
+            for j in range(1, n):
+                o = (np.arange(n) + j) % n
+                t_p = _pair_toi(x0, y0, mx, my, x0[:, o], y0[:, o], mx[:, o], my[:, o], rad)
+                hit = present & present[:, o] & (t_p < np.minimum(tau_w, tau_w[:, o]))
+                tau = np.where(hit, np.minimum(tau, t_p), tau)
+            for _ in range(n if (tau < 1.0).any() else 0):
                 # Everyone against the final positions of the robots that stop this step,
                 # held still for the whole step (conservative: final discs never overlap).
-                stopping = tt < 1.0
+                stopping = tau < 1.0
                 sx, sy = (
-                    np.where(stopping, x0 + tt * mxt, x0),
-                    np.where(stopping, y0 + tt * myt, y0),
+                    np.where(stopping, x0 + tau * mx, x0),
+                    np.where(stopping, y0 + tau * my, y0),
                 )
-                smx, smy = np.where(stopping, 0.0, mxt), np.where(stopping, 0.0, myt)
-                t_static = _pair_toi(sx, sy, smx, smy, rad, pairs & stopping[None, :])
-                t_static = _reduce_robots(np.minimum, t_static, axis=1)
-                sooner = t_static < tt - 1e-12
+                smx, smy = np.where(stopping, 0.0, mx), np.where(stopping, 0.0, my)
+                sooner = np.zeros(tau.shape, dtype=bool)
+                for j in range(1, n):
+                    o = (np.arange(n) + j) % n
+                    t_s = _pair_toi(
+                        sx, sy, smx, smy, sx[:, o], sy[:, o], smx[:, o], smy[:, o], rad
+                    )
+                    t_s[~(present & present[:, o] & stopping[:, o])] = np.inf
+                    closer = t_s < tau - 1e-12
+                    tau = np.where(closer, t_s, tau)
+                    sooner |= closer
                 if not sooner.any():
                     break
-                tt = np.where(sooner, t_static, tt)
-            tau = tt.T
         crash = tau < 1.0
         if crash.any():
             li, ri = np.nonzero(crash)
@@ -1116,6 +1137,8 @@ class _Simulation:
         """Clearance, robot gaps and formation error at the current poses."""
         rad, pose, present = self.cfg.robot_radius, self.pose, self.present
         x, y, th = pose[..., 0], pose[..., 1], pose[..., 2]
+        cos_th, sin_th = np.cos(th), np.sin(th)
+        self.cos_sin = (cos_th, sin_th)  # reused by the next sensing, at these poses
         d = self.table.lookup(self.tix[self.run], x, y)
         self.d_table = d  # the next step's broad phase starts from these poses
         d = d.copy()
@@ -1131,18 +1154,22 @@ class _Simulation:
         np.minimum(self.min_clear, gap, out=self.min_clear)
         if self.N == 1:
             return
-        xt, yt, pt = (np.ascontiguousarray(a.T) for a in (x, y, present))
-        dd = np.hypot(xt[:, None] - xt[None, :], yt[:, None] - yt[None, :]) - 2 * rad
-        dd[~(pt[:, None] & pt[None, :] & self.off_diagonal[:, :, None])] = np.inf
-        dd = _reduce_robots(np.minimum, _reduce_robots(np.minimum, dd, axis=0), axis=0)
-        np.minimum(self.min_gap, np.maximum(dd, 0.0), out=self.min_gap)
+        gap = np.full(len(self.run), np.inf)
+        for j in range(1, self.N):
+            o = (np.arange(self.N) + j) % self.N
+            dd = np.hypot(x[:, o] - x, y[:, o] - y) - 2 * rad
+            dd[~(present & present[:, o])] = np.inf
+            gap = np.minimum(gap, _reduce_robots(np.minimum, dd))
+        self.pair_gap = gap
+        np.minimum(self.min_gap, np.maximum(gap, 0.0), out=self.min_gap)
         # Formation error: each follower's offset point against its desired point.
-        flat, has = self._leader_gather()
-        both = has & present & present.reshape(-1)[flat]
-        lx, ly, lth = x.reshape(-1)[flat], y.reshape(-1)[flat], th.reshape(-1)[flat]
-        ang = self.phi_d + lth
-        ex = x + self.b * np.cos(th) - lx - self.a_d * np.cos(ang)
-        ey = y + self.b * np.sin(th) - ly - self.a_d * np.sin(ang)
+        flat, has, _, _ = self._leader_gather()
+        both = has & present & np.take(present.reshape(-1), flat)
+        lx, ly = np.take(x.reshape(-1), flat), np.take(y.reshape(-1), flat)
+        lc, ls = np.take(cos_th.reshape(-1), flat), np.take(sin_th.reshape(-1), flat)
+        # cos and sin of (phi_d + theta_m) by the angle-sum identities.
+        ex = x + self.b * cos_th - lx - self.a_d * (self.cos_phi * lc - self.sin_phi * ls)
+        ey = y + self.b * sin_th - ly - self.a_d * (self.sin_phi * lc + self.cos_phi * ls)
         e2 = ex * ex + ey * ey
         e2[~both] = 0.0
         self.ferr_sum += _reduce_robots(np.add, e2)
@@ -1176,7 +1203,7 @@ class _Simulation:
     _LIVE = ("pose", "vel", "crashed", "stopped", "present", "roles", "lidx", "a_d", "phi_d",
              "b", "target", "target_r", "path", "min_clear", "min_gap", "ferr_sum", "ferr_n",
              "nonfinite", "ranges", "valid", "cmd", "d_table", "buf_gauss", "buf_unif",
-             "buf_act")  # fmt: skip
+             "buf_act", "cos_phi", "sin_phi", "pair_gap")  # fmt: skip
 
     def _scatter(self, names):
         """Write live arrays into their full-batch copies (for the records)."""
@@ -1212,6 +1239,7 @@ class _Simulation:
             val = getattr(self, name)
             if val is not None:
                 setattr(self, name, val[keep])
+        self.cos_sin = tuple(a[keep] for a in self.cos_sin)
         if not self.shared:
             self.geom = self.geom.take(keep)
             self.geom_grown = self.geom_grown.take(keep)

@@ -363,9 +363,9 @@ def test_records_and_summary_agree_with_independent_recomputation():
         want = lead[:, :2] - 60.0 * np.stack([np.cos(lead[:, 2]), np.sin(lead[:, 2])], -1)
         err = np.hypot(*(point - want).T)
         assert_allclose(summ.formation_rmse_px[r], np.sqrt(np.mean(err**2)))
-        # Clearance: exact below 20 px, within 2.9 px above.
+        # Clearance: exact below 20 px, within 1.42 px (the table's nearest node) above.
         gap = disc_clearance(w, run[["x", "y"]].to_numpy(), radius=R).clip(0).min()
-        tol = 1e-6 if gap < 20 else 2.9
+        tol = 1e-6 if gap < 20 else 2 / np.sqrt(2)
         assert abs(summ.min_clearance_px[r] - gap) <= tol
         # Readings in the records are the noise-free readings at the recorded poses.
         poses = np.stack([lead, fol], axis=1)
