@@ -900,8 +900,8 @@ def _segment_hits(ax, ay, ex, ey, axe, px, py, dx, dy):
 
     For a ray ``p + t d`` and a segment ``a + s e``: ``den = d x e``,
     ``t = ((a - p) x e) / den`` and ``s = ((a - p) x d) / den``; a hit needs ``0 <= s <= 1``,
-    tested without division as ``sn (den - sn) >= 0`` on the numerator ``sn``, and ``t >= 0``.
-    In float64 a (nearly) parallel pair, ``|den| <= _PARALLEL_TOL``, is a miss; the float32
+    tested without division as ``q = sn (den - sn) >= 0`` on the numerator ``sn``, and
+    ``t >= 0``: both at once as ``min(q, t) >= 0``, which NaN fails. In float64 a (nearly) parallel pair, ``|den| <= _PARALLEL_TOL``, is a miss; the float32
     sensing pass skips that test (exactly collinear rays are of measure zero).
     ``px, py`` may have a length-1 axis where ``dx, dy`` do not (rays sharing an origin): the
     origin-only numerator is then computed once per origin.
@@ -921,12 +921,11 @@ def _segment_hits(ax, ay, ex, ey, axe, px, py, dx, dy):
             ok = np.abs(den) > _PARALLEL_TOL
         np.subtract(den, sn, out=den)
         den *= sn  # >= 0 exactly when s in [0, 1]
-    if exact:
-        ok &= den >= -_Q_TOL
-    else:
-        ok = den >= 0.0
-    ok &= t >= 0.0
-    t[~ok] = np.inf
+        if exact:
+            den += _Q_TOL
+            den[~ok] = -1.0
+        np.minimum(den, t, out=den)  # q >= 0 and t >= 0 at once; NaN fails below
+    t[~(den >= 0.0)] = np.inf
     return t
 
 
