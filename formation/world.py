@@ -901,8 +901,9 @@ def _segment_hits(ax, ay, ex, ey, axe, px, py, dx, dy):
     For a ray ``p + t d`` and a segment ``a + s e``: ``den = d x e``,
     ``t = ((a - p) x e) / den`` and ``s = ((a - p) x d) / den``; a hit needs ``0 <= s <= 1``,
     tested without division as ``q = sn (den - sn) >= 0`` on the numerator ``sn``, and
-    ``t >= 0``: both at once as ``min(q, t) >= 0``, which NaN fails. In float64 a (nearly) parallel pair, ``|den| <= _PARALLEL_TOL``, is a miss; the float32
-    sensing pass skips that test (exactly collinear rays are of measure zero).
+    ``t >= 0``: both at once as ``min(q, t) >= 0``, which NaN fails. In float64 a (nearly)
+    parallel pair, ``|den| <= _PARALLEL_TOL``, is a miss; the float32 sensing pass skips that
+    test (exactly collinear rays are of measure zero).
     ``px, py`` may have a length-1 axis where ``dx, dy`` do not (rays sharing an origin): the
     origin-only numerator is then computed once per origin.
     """
