@@ -192,7 +192,9 @@ def read_ranges(world, poses, *, sensor=SensorModel(), radius=constants.ROBOT_RA
     -----
     Each ray starts at the robot's centre; its first hit ``t`` (see
     :func:`formation.world.ray_cast`) gives the reading ``clip(t - radius, 0, max_range)``: the
-    distance from the rim, where the sensor sits.
+    distance from the rim, where the sensor sits. These are exactly the simulator's readings:
+    the search over segments and circles runs in float32, within about 1e-4 px of
+    :func:`formation.world.ray_cast` (more only for rays grazing geometry).
 
     Examples
     --------

@@ -798,6 +798,11 @@ def simulate(
     what to compute, never a result, except for ``min_clearance_px`` above 20 px, which is the
     nearest node's value.
 
+    *Sensing* searches segments and circles in float32 (coordinates relative to the area's
+    centre), the boundary in float64: readings are within about 1e-4 px of the exact caster
+    :func:`formation.world.ray_cast`, more only for rays grazing geometry (see
+    ``formation.world._cast``). The table costs about 25 ms per distinct world at set-up.
+
     *Randomness.* Run ``r`` spawns three generators from ``SeedSequence(seeds[r])``: sensor
     noise, dropout and actuator noise, each drawn in chunks of ``noise_chunk`` steps. So a run
     has the same trajectory alone or in any batch, and switching one noise source on does not

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from formation import constants
+from formation.kinematics import wrap_angle
 
 __all__ = [
     "FormationDefaults",
@@ -594,8 +595,9 @@ def offset_point_start(leader_pose, *, a, phi, b):
     )
 
 
-def jitter_world(world: World, rng: np.random.Generator, *, obstacle_px=10.0, tries=100):
-    """Return a copy of a world with every obstacle shifted at random, still valid.
+def jitter_world(world: World, rng: np.random.Generator, *, obstacle_px=10.0, start_px=0.0,
+                 heading_rad=0.0, tries=100):  # fmt: skip
+    """Return a copy of a world with its obstacles (and optionally its start) moved at random.
 
     Parameters
     ----------
@@ -605,7 +607,12 @@ def jitter_world(world: World, rng: np.random.Generator, *, obstacle_px=10.0, tr
         The only source of randomness.
     obstacle_px : float
         Each circle and polygon moves by a vector uniform in ``[-obstacle_px, obstacle_px]^2``.
-        Walls and the start and target stay.
+        Walls and the target stay.
+    start_px : float
+        The leader's start moves by a vector uniform in ``[-start_px, start_px]^2`` (the
+        follower's start follows, from the ``[formation]`` table).
+    heading_rad : float
+        The start heading turns by an angle uniform in ``[-heading_rad, heading_rad]``.
     tries : int
         Draws to attempt before giving up; a draw is kept only if the world still validates.
 
@@ -617,7 +624,7 @@ def jitter_world(world: World, rng: np.random.Generator, *, obstacle_px=10.0, tr
     Raises
     ------
     ValueError
-        If ``obstacle_px`` is negative or no valid draw was found in ``tries`` attempts.
+        If a jitter size is negative or no valid draw was found in ``tries`` attempts.
 
     Examples
     --------
@@ -625,8 +632,10 @@ def jitter_world(world: World, rng: np.random.Generator, *, obstacle_px=10.0, tr
     >>> w.name
     'four-obstacles~jitter'
     """
-    if not (math.isfinite(obstacle_px) and obstacle_px >= 0):
-        raise ValueError(f"`obstacle_px` must be finite and non-negative, got {obstacle_px}")
+    for name, value in (("obstacle_px", obstacle_px), ("start_px", start_px),
+                        ("heading_rad", heading_rad)):  # fmt: skip
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"`{name}` must be finite and non-negative, got {value}")
     ck = _Checker(f"{world.source} (jittered)")
     for _ in range(int(tries)):
         shifts = rng.uniform(-obstacle_px, obstacle_px, size=(len(world.circles), 2))
@@ -635,7 +644,14 @@ def jitter_world(world: World, rng: np.random.Generator, *, obstacle_px=10.0, tr
         polygons = tuple(
             p + rng.uniform(-obstacle_px, obstacle_px, size=2) for p in world.polygons
         )
-        candidate = replace(world, name=f"{world.name}~jitter", circles=circles, polygons=polygons)
+        start = world.start + np.concatenate(
+            [rng.uniform(-start_px, start_px, size=2), rng.uniform(-heading_rad, heading_rad, 1)]
+        )
+        start[2] = wrap_angle(start[2])
+        candidate = replace(world, name=f"{world.name}~jitter", circles=circles,
+                            polygons=polygons, start=start)  # fmt: skip
+        if not (0 <= start[0] <= world.width and 0 <= start[1] <= world.height):
+            continue
         try:
             _check_placements(candidate, ck)
         except ValueError:

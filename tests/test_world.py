@@ -223,6 +223,18 @@ def test_jitter_world_is_seeded_bounded_and_valid():
         d = pa - pw
         assert np.all(np.abs(d) <= 8.0) and np.allclose(d, d[0])  # rigid shift
     assert disc_clearance(a, a.start[:2], radius=constants.ROBOT_RADIUS_PX) >= 0
+    assert_allclose(a.start, w.start)  # the start stays unless asked
+
+
+def test_jitter_world_moves_the_start_within_bounds():
+    w = load_world("open")
+    moved = [jitter_world(w, np.random.default_rng(i), start_px=20.0, heading_rad=0.3)
+             for i in range(20)]  # fmt: skip
+    d = np.array([m.start - w.start for m in moved])
+    assert np.all(np.abs(d[:, :2]) <= 20.0) and np.all(np.abs(d[:, 2]) <= 0.3)
+    assert np.std(d[:, 0]) > 5.0
+    with pytest.raises(ValueError, match="`start_px`"):
+        jitter_world(w, np.random.default_rng(0), start_px=-1.0)
 
 
 # --- ray casting: hand-computed geometry and an independent oracle ------------------------
