@@ -1225,9 +1225,10 @@ class _Simulation:
                               ("present", "present")):  # fmt: skip
                 self.tracks[key].append(self.full[name].copy())
 
-    def _sample_readings(self):
+    def _sample_readings(self, scatter=True):
         if self.record:
-            self._scatter(("ranges", "valid", "roles", "lidx"))
+            if scatter:  # the last sample's readings were scattered when their runs ended
+                self._scatter(("ranges", "valid", "roles", "lidx"))
             for key, name in (("ranges", "ranges"), ("valid", "valid"), ("roles", "roles"),
                               ("leader_index", "lidx")):  # fmt: skip
                 self.tracks[key].append(self.full[name].copy())
@@ -1317,14 +1318,8 @@ class _Simulation:
                 keep = self._drop(over)
                 l_state = {key: val[keep] for key, val in l_state.items()}
                 f_state = {key: val[keep] for key, val in f_state.items()}
-        self._sample_readings_final()
+        self._sample_readings(scatter=False)
         return self._result()
-
-    def _sample_readings_final(self):
-        if self.record:
-            for key, name in (("ranges", "ranges"), ("valid", "valid"), ("roles", "roles"),
-                              ("leader_index", "lidx")):  # fmt: skip
-                self.tracks[key].append(self.full[name].copy())
 
     def _result(self):
         cfg, r, n = self.cfg, self.R, self.N
