@@ -713,6 +713,9 @@ def _check_commands(v, omega, shape, role):
     out = []
     for name, arr in (("v", v), ("omega", omega)):
         arr = np.asarray(arr, dtype=float)
+        if arr.shape == shape:
+            out.append(arr)
+            continue
         try:
             arr = np.broadcast_to(arr, shape)
         except ValueError:
@@ -989,11 +992,14 @@ class _Simulation:
             pose, present, cs = self.pose[sel], self.present[sel], None
         true = _ranges(geom, pose[..., :2], pose[..., 2], present, sensor=cfg.sensor,
                        radius=cfg.robot_radius, cos_sin=cs)  # fmt: skip
-        j = k % cfg.noise_chunk
-        pick = (lambda b: b[:, j]) if sel is None else (lambda b: b[sel, j])
-        gauss = None if self.buf_gauss is None else pick(self.buf_gauss)
-        uniform = None if self.buf_unif is None else pick(self.buf_unif)
-        ranges, valid = corrupt_ranges(true, gauss, uniform, sensor=cfg.sensor)
+        if cfg.sensor.noisy:
+            j = k % cfg.noise_chunk
+            pick = (lambda b: b[:, j]) if sel is None else (lambda b: b[sel, j])
+            gauss = None if self.buf_gauss is None else pick(self.buf_gauss)
+            uniform = None if self.buf_unif is None else pick(self.buf_unif)
+            ranges, valid = corrupt_ranges(true, gauss, uniform, sensor=cfg.sensor)
+        else:
+            ranges, valid = true, np.ones(true.shape, dtype=bool)
         absent = ~present
         ranges[absent] = cfg.sensor.max_range
         valid &= ~absent[..., None]
