@@ -428,3 +428,27 @@ def test_simulate_rejects_bad_arguments():
 
     with pytest.raises(ValueError, match="leader controller's `v`"):
         simulate(w, leader=Wrong(), follower=GoToTarget(), seeds=[0])
+
+
+@pytest.mark.parametrize(
+    "name", ["four-obstacles", "six-obstacles", "circle", "oval", "square", "complex"]
+)
+def test_no_robot_ever_overlaps_geometry_or_another_robot(name):
+    # An invariant over noisy runs that crash a lot: every recorded disc is free of the world
+    # (up to round-off) and of the other robots, and every state is finite.
+    w = load_world(name)
+    cfg = SimConfig(t_max=40.0, v_max=40.0, accel_max=200.0, actuator_noise=0.3,
+                    sensor=SensorModel(noise_sigma=3.0, dropout_prob=0.2))  # fmt: skip
+    f = Formation.column(2, a_d=50.0, phi_d=np.pi, b=5.0)
+    start = f.start_poses([140.0, 300.0, 0.0])
+    res = simulate(w, leader=GoToTarget(v=40.0, gain=3.0), follower=GoToTarget(v=35.0),
+                   seeds=range(6), formation=f, start_poses=start, config=cfg)  # fmt: skip
+    assert np.isfinite(res.poses).all() and np.isfinite(res.velocity).all()
+    xy = res.poses[..., :2].reshape(-1, 2)
+    assert disc_clearance(w, xy, radius=R).min() >= -1e-9
+    p = res.poses[..., :2]
+    for i in range(3):
+        for j in range(i + 1, 3):
+            gap = np.hypot(*(p[..., i, :] - p[..., j, :]).reshape(-1, 2).T) - 2 * R
+            assert gap.min() >= -1e-9
+    assert res.summary().collisions.sum() > 0  # the test exercised contacts
