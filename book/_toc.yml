@@ -7,6 +7,7 @@ parts:
       - file: notebooks/00_setting
       - file: notebooks/01_kinematics
       - file: notebooks/02_fuzzy
+      - file: notebooks/03_worlds
   - caption: Accounting
     chapters:
       - file: book/scorecard

@@ -6,9 +6,21 @@ function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 
 from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
+from formation.plotting.world import (
+    draw_grid,
+    draw_robots,
+    draw_sensor_rays,
+    draw_trajectories,
+    draw_world,
+)
 
 __all__: list[str] = [
+    "draw_grid",
     "draw_robot",
+    "draw_robots",
+    "draw_sensor_rays",
+    "draw_trajectories",
+    "draw_world",
     "plot_control_surface",
     "plot_firing_boxes",
     "plot_formation_geometry",
