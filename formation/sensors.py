@@ -7,6 +7,9 @@ and "if the nearest obstacle is more than 300 pixels, the sensor will return a v
 Conventions of this package:
 
 - order ``(left, front, right)`` at ``(+30, 0, -30)`` degrees from the heading;
+- an ultrasonic sensor has a beam, not a ray: by default each sensor covers a 30 degree cone
+  (so the three together cover -45 to +45 degrees without a gap), sampled by 3 rays, and
+  reads the nearest of them. ``beam_width=0`` gives the ideal single-ray sensor;
 - a reading is measured from the robot's rim, where the sensor sits, along the sensor's
   direction: 0 means contact, and ``min(distance, 300)`` is returned, so the sensor's reach
   from the robot's centre is ``radius + 300`` px;
@@ -59,18 +62,27 @@ class SensorModel:
         Constant offset added to a reading with an echo, px.
     dropout_prob : float
         Probability that a reading is dropped, in [0, 1].
+    beam_width : float
+        Full width of each sensor's beam, rad, in ``[0, pi)``; the reading is the nearest hit
+        within it. Default 30 degrees: the paper's sensors are ultrasonic, and a 30 degree
+        beam per sensor, 30 degrees apart, leaves no gap between them (errata W11).
+    rays_per_beam : int
+        Rays that sample a beam, evenly from one edge to the other; 1 when ``beam_width`` is
+        0, at least 2 otherwise. Default 3 (the edges and the axis).
 
     Raises
     ------
     ValueError
         On a negative or non-finite sigma, a dropout probability outside [0, 1], a
-        non-positive range or a non-finite bias or angle.
+        non-positive range, a non-finite bias or angle, or an invalid beam.
 
     Examples
     --------
     >>> s = SensorModel()
     >>> [round(math.degrees(a)) for a in s.angles], s.max_range
     ([30, 0, -30], 300.0)
+    >>> [round(math.degrees(a)) for a in s.ray_angles]
+    [45, 30, 15, 15, 0, -15, -15, -30, -45]
     """
 
     angles: tuple[float, ...] = (constants.SENSOR_SPACING_RAD, 0.0, -constants.SENSOR_SPACING_RAD)
@@ -78,6 +90,8 @@ class SensorModel:
     noise_sigma: float = 0.0
     bias: float = 0.0
     dropout_prob: float = 0.0
+    beam_width: float = math.radians(30.0)
+    rays_per_beam: int = 3
 
     def __post_init__(self):
         angles = tuple(float(a) for a in self.angles)
@@ -94,6 +108,33 @@ class SensorModel:
             raise ValueError(f"`bias` must be finite, got {self.bias}")
         if not (0.0 <= self.dropout_prob <= 1.0):
             raise ValueError(f"`dropout_prob` must be in [0, 1], got {self.dropout_prob}")
+        if not (math.isfinite(self.beam_width) and 0.0 <= self.beam_width < math.pi):
+            raise ValueError(f"`beam_width` must be in [0, pi) rad, got {self.beam_width}")
+        n = self.rays_per_beam
+        if not isinstance(n, int) or n < 1 or (self.beam_width > 0) != (n > 1):
+            raise ValueError(
+                "`rays_per_beam` must be 1 for a zero beam width and an integer >= 2 for a "
+                f"beam (beam_width {self.beam_width}), got {n!r}"
+            )
+
+    @property
+    def ray_angles(self) -> tuple[float, ...]:
+        """Directions of every ray, rad from the heading, beam by beam in sensor order."""
+        offsets = np.linspace(-0.5, 0.5, self.rays_per_beam) * self.beam_width
+        if self.rays_per_beam == 1:
+            offsets = np.zeros(1)
+        return tuple(float(a - o) for a in self.angles for o in offsets)
+
+    @property
+    def distinct_rays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The distinct ray directions, and for each ray of :attr:`ray_angles` its index there.
+
+        Neighbouring beams share their edge rays (with the defaults, 9 rays are 7 directions);
+        the simulator casts each direction once.
+        """
+        rays = np.round(np.asarray(self.ray_angles), 12)
+        unique, index = np.unique(rays, return_inverse=True)
+        return unique, index.reshape(-1)
 
     @property
     def noisy(self) -> bool:
@@ -157,12 +198,18 @@ def _ranges(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
     # Directions (N, K, R): the heading's cos and sin, rotated by each sensor's angle.
     c, s = (np.cos(theta), np.sin(theta)) if cos_sin is None else cos_sin
     c, s = c.T[:, None, :], s.T[:, None, :]
-    ca, sa = np.cos(sensor.angles)[None, :, None], np.sin(sensor.angles)[None, :, None]
+    rays, index = sensor.distinct_rays
+    ca, sa = np.cos(rays)[None, :, None], np.sin(rays)[None, :, None]
     dx, dy = c * ca - s * sa, s * ca + c * sa
     xt, yt = np.ascontiguousarray(xy[..., 0].T), np.ascontiguousarray(xy[..., 1].T)
     # Rays as (N, K, R): the K rays of a robot share their origin (an axis of length 1).
     t = _cast(geometry, xt[:, None, :], yt[:, None, :], dx, dy, fast=True)
     t = np.minimum(t, _robot_hits(xt, yt, np.ascontiguousarray(present.T), dx, dy, radius))
+    if sensor.rays_per_beam > 1:  # beams: each reads the nearest of its rays
+        t = t[:, index].reshape(t.shape[0], len(sensor.angles), sensor.rays_per_beam, -1)
+        t = t.min(axis=2)
+    elif not np.array_equal(index, np.arange(len(index))):
+        t = t[:, index]
     return np.clip(t - radius, 0.0, sensor.max_range).transpose(2, 0, 1)
 
 
@@ -201,7 +248,7 @@ def read_ranges(world, poses, *, sensor=SensorModel(), radius=constants.ROBOT_RA
     >>> from formation.world import load_world
     >>> w = load_world("open")
     >>> read_ranges(w, [[100.0, 300.0, np.pi / 2]]).round(2).tolist()
-    [[155.71, 132.5, 155.71]]
+    [[123.92, 132.5, 137.79]]
     """
     poses = np.asarray(poses, dtype=float)
     if poses.ndim < 2 or poses.shape[-1] != 3:

@@ -19,6 +19,8 @@ from formation.sensors import (
 from formation.world import load_world, parse_world
 
 R = constants.ROBOT_RADIUS_PX
+#: The ideal single-ray sensor, for readings computable by hand along one direction.
+RAY = SensorModel(beam_width=0.0, rays_per_beam=1)
 
 
 def _open():
@@ -38,9 +40,42 @@ def test_sensor_layout_is_left_front_right_30_degrees_apart():
 
 def test_read_ranges_from_the_rim_hand_computed():
     # Robot at (100, 300) heading east in the empty 500 x 450 area.
-    got = read_ranges(_open(), [[100.0, 300.0, 0.0]])[0]
+    got = read_ranges(_open(), [[100.0, 300.0, 0.0]], sensor=RAY)[0]
     left = 150.0 / math.sin(math.radians(30)) - R  # the top wall, 300 px along the ray
     assert_allclose(got, [left, 300.0, 300.0])  # front: 400 - R > 300, right: far
+
+
+def test_read_ranges_beam_reads_its_nearest_ray_hand_computed():
+    # The default 30 degree beams: the left beam's outer ray (45 degrees) meets the top wall
+    # first, 150 / sin 45 from the centre; the right beam's outer ray (-45 degrees) meets the
+    # bottom wall at 300 / sin 45 - R > 300; the front beam's edge rays at +-15 degrees reach
+    # the east wall at 400 / cos 15 - R > 300.
+    got = read_ranges(_open(), [[100.0, 300.0, 0.0]])[0]
+    assert_allclose(got, [150.0 / math.sin(math.radians(45)) - R, 300.0, 300.0])
+
+
+def test_read_ranges_beam_is_the_minimum_over_ray_sensors(rng):
+    # Reference: ideal ray sensors pointed along every ray of the beams, reduced by hand.
+    beam = SensorModel(beam_width=math.radians(40.0), rays_per_beam=5)
+    rays = SensorModel(angles=beam.ray_angles, beam_width=0.0, rays_per_beam=1)
+    w = load_world("six-obstacles")
+    poses = rng.uniform([60, 60, -np.pi], [440, 400, np.pi], size=(50, 2, 3))
+    got = read_ranges(w, poses, sensor=beam)
+    ref = read_ranges(w, poses, sensor=rays).reshape(50, 2, 3, 5).min(axis=-1)
+    assert_allclose(got, ref, atol=0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [({"beam_width": -0.1}, "beam_width"), ({"beam_width": 4.0}, "beam_width"),
+     ({"beam_width": 0.5, "rays_per_beam": 1}, "rays_per_beam"),
+     ({"beam_width": 0.0, "rays_per_beam": 3}, "rays_per_beam"),
+     ({"rays_per_beam": 2.5}, "rays_per_beam")],
+    ids=["negative", "too-wide", "beam-one-ray", "ray-many", "non-integer"],
+)  # fmt: skip
+def test_sensor_model_rejects_bad_beams(kwargs, field):
+    with pytest.raises(ValueError, match=f"`{field}`"):
+        SensorModel(**kwargs)
 
 
 def test_read_ranges_reads_zero_at_contact_and_caps_at_max():
@@ -74,8 +109,8 @@ def test_read_ranges_matches_exact_caster_in_a_cluttered_world():
 
     w = load_world("complex")
     pose = np.array([[150.0, 300.0, -0.4]])
-    got = read_ranges(w, pose)[0]
-    ang = pose[0, 2] + np.asarray(SensorModel().angles)
+    got = read_ranges(w, pose, sensor=RAY)[0]
+    ang = pose[0, 2] + np.asarray(RAY.angles)
     ref = np.minimum(ray_cast(w, np.broadcast_to(pose[0, :2], (3, 2)), ang) - R, 300.0)
     assert_allclose(got, ref, atol=1e-3)
 

@@ -7,7 +7,7 @@ axes use the package's frame: x to the right, y up, equal aspect, pixels.
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
-from matplotlib.patches import Circle, Polygon, Rectangle
+from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
 
 from formation import constants
 from formation.sensors import SensorModel, read_ranges, sensor_directions
@@ -118,7 +118,7 @@ def draw_robots(poses, ax=None, *, radius=constants.ROBOT_RADIUS_PX, colors=None
 
 
 def draw_sensor_rays(world, poses, ax=None, *, sensor=None, radius=constants.ROBOT_RADIUS_PX):
-    """Draw each robot's range-sensor rays from its rim to what they hit.
+    """Draw each robot's range sensors: beam axes from the rim to the reading, and the beams.
 
     Parameters
     ----------
@@ -129,7 +129,8 @@ def draw_sensor_rays(world, poses, ax=None, *, sensor=None, radius=constants.ROB
     ax : matplotlib.axes.Axes, optional
         Where to draw.
     sensor : formation.sensors.SensorModel, optional
-        The sensor layout; the paper's when omitted.
+        The sensor layout; the paper's when omitted. A beam of non-zero width is drawn as a
+        shaded sector out to its reading.
     radius : float
         Robot radius in px (the rays start on the rim).
 
@@ -143,7 +144,7 @@ def draw_sensor_rays(world, poses, ax=None, *, sensor=None, radius=constants.ROB
     >>> from formation.world import load_world
     >>> w = load_world("open")
     >>> draw_sensor_rays(w, [w.start]).round(1).tolist()
-    [[282.5, 300.0, 300.0]]
+    [[194.6, 300.0, 300.0]]
     """
     ax = _axes(ax)
     sensor = SensorModel() if sensor is None else sensor
@@ -153,6 +154,14 @@ def draw_sensor_rays(world, poses, ax=None, *, sensor=None, radius=constants.ROB
     start = poses[:, None, :2] + radius * d
     end = start + readings[..., None] * d
     hit = readings < sensor.max_range
+    if sensor.beam_width > 0:
+        half = np.degrees(sensor.beam_width) / 2
+        for pose, reach, ok in zip(poses, readings, hit, strict=True):
+            for a, r, h in zip(sensor.angles, reach, ok, strict=True):
+                axis = np.degrees(pose[2] + a)
+                ax.add_patch(Wedge(pose[:2], radius + r, axis - half, axis + half, width=r,
+                                   color="tab:red" if h else "0.6", alpha=0.12, lw=0,
+                                   zorder=4))  # fmt: skip
     lines = np.stack([start, end], axis=-2).reshape(-1, 2, 2)
     colors = np.where(hit.reshape(-1), "tab:red", "0.6")
     ax.add_collection(LineCollection(lines, colors=colors, lw=1.0, zorder=5))
