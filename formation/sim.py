@@ -758,10 +758,13 @@ def simulate(
         A number of followers (a column behind the leader at the world's ``[formation]``
         defaults) or an explicit :class:`Formation`; 1 by default. Up to 8 robots are
         intended; nothing limits N.
-    supervisor : callable, optional
-        ``supervisor(obs, roles, leader_index) -> (roles, leader_index)``, called once per step
-        after sensing and before the controllers, to change roles (e.g. a follower taking
-        over from a failed leader). By default roles never change.
+    supervisor : object, optional
+        Changes roles, e.g. a follower taking over from a failed leader. Like a controller it
+        has ``init_state(n_runs, n_robots) -> state`` and is called once per step, after
+        sensing and before the controllers, as
+        ``supervisor(obs, roles, leader_index, state) -> (roles, leader_index, state)``;
+        ``state`` is a dict of arrays with the run axis first (finished runs are dropped from
+        it). By default roles never change.
     start_poses : (R, N, 3) or (N, 3) array_like, optional
         Start poses; by default the world's start for robot 0 and the formation's desired
         spots for the others.
@@ -833,9 +836,11 @@ def simulate(
         formation = Formation.from_world(worlds[0], formation)
     if not isinstance(formation, Formation):
         raise TypeError(f"`formation` must be an int or a Formation, got {formation!r}")
-    for name, ctrl in (("leader", leader), ("follower", follower)):
+    for name, ctrl in (("leader", leader), ("follower", follower), ("supervisor", supervisor)):
+        if name == "supervisor" and ctrl is None:
+            continue
         if not (callable(ctrl) and hasattr(ctrl, "init_state")):
-            raise TypeError(f"`{name}` must be a controller with init_state and __call__")
+            raise TypeError(f"`{name}` must be an object with init_state and __call__")
     return _Simulation(worlds, leader, follower, seeds, config, formation, supervisor,
                        start_poses, record).run_all()  # fmt: skip
 
@@ -1021,8 +1026,8 @@ class _Simulation:
             crashed=self.crashed.copy(), present=self.present.copy(),
         )  # fmt: skip
 
-    def _apply_supervisor(self, obs, t):
-        roles, lidx = self.supervisor(obs, obs.role.copy(), obs.leader_index.copy())
+    def _apply_supervisor(self, obs, t, state):
+        roles, lidx, state = self.supervisor(obs, obs.role.copy(), obs.leader_index.copy(), state)
         roles, lidx = np.asarray(roles), np.asarray(lidx)
         shape = (len(self.run), self.N)
         if roles.shape != shape or lidx.shape != shape:
@@ -1047,6 +1052,7 @@ class _Simulation:
                     self.out["takeover_t"][r] = t
         self.roles = roles.astype(self.roles.dtype)
         self.lidx = lidx.astype(self.lidx.dtype)
+        return state
 
     def _fail_leaders(self, t):
         mode = self.cfg.leader_failure
@@ -1263,6 +1269,7 @@ class _Simulation:
         cfg = self.cfg
         l_state = self.leader.init_state(self.R, self.N)
         f_state = self.follower.init_state(self.R, self.N)
+        s_state = {} if self.supervisor is None else self.supervisor.init_state(self.R, self.N)
         noisy = any(b is not None for b in (self.buf_gauss, self.buf_unif, self.buf_act))
         self._sample_state()
         self._measure()
@@ -1278,7 +1285,7 @@ class _Simulation:
             self.ranges, self.valid = self._sense(k)
             obs = self._observation(t)
             if self.supervisor is not None:
-                self._apply_supervisor(obs, t)
+                s_state = self._apply_supervisor(obs, t, s_state)
                 obs = self._observation(t)
             self._sample_readings()
             shape = (len(self.run), self.N)
@@ -1324,6 +1331,7 @@ class _Simulation:
                 keep = self._drop(over)
                 l_state = {key: val[keep] for key, val in l_state.items()}
                 f_state = {key: val[keep] for key, val in f_state.items()}
+                s_state = {key: val[keep] for key, val in s_state.items()}
         self._sample_readings(scatter=False)
         return self._result()
 

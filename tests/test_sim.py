@@ -294,6 +294,20 @@ def test_crashed_leader_can_disappear():
     assert res.summary().leader_failed.iloc[0]
 
 
+class _Supervisor:
+    """A test supervisor from a plain function of (obs, roles, leader_index)."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def init_state(self, n_runs, n_robots):
+        return {"calls": np.zeros(n_runs, dtype=int)}
+
+    def __call__(self, obs, roles, leader_index, state):
+        roles, leader_index = self.fn(obs, roles, leader_index)
+        return roles, leader_index, {"calls": state["calls"] + 1}
+
+
 def test_supervisor_role_change_takes_effect_at_once():
     def promote(obs, roles, leader_index):
         late = obs.t >= 1.0
@@ -302,7 +316,7 @@ def test_supervisor_role_change_takes_effect_at_once():
         return roles, leader_index
 
     res = simulate(load_world("open"), leader=ConstantController(8.0, 0.0),
-                   follower=ConstantController(0.0, 0.0), seeds=[0], supervisor=promote,
+                   follower=ConstantController(0.0, 0.0), seeds=[0], supervisor=_Supervisor(promote),
                    config=SimConfig(t_max=3.0))  # fmt: skip
     x1 = res.poses[:, 0, 1, 0]
     assert_allclose(x1[:11], x1[0])  # a still follower until t = 1 s
@@ -318,7 +332,15 @@ def test_supervisor_bad_output_is_rejected():
 
     with pytest.raises(ValueError, match="supervisor"):
         simulate(load_world("open"), leader=GoToTarget(), follower=GoToTarget(), seeds=[0],
-                 supervisor=bad)  # fmt: skip
+                 supervisor=_Supervisor(bad))  # fmt: skip
+    with pytest.raises(TypeError, match="supervisor"):
+        simulate(
+            load_world("open"),
+            leader=GoToTarget(),
+            follower=GoToTarget(),
+            seeds=[0],
+            supervisor=lambda obs, roles, leader_index, state: (roles, leader_index, state),
+        )
 
 
 # --- observations, records and summary ---------------------------------------------------
