@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from formation import constants
+from formation._data import data_path
 from formation.kinematics import wrap_angle
 
 __all__ = [
@@ -237,7 +238,7 @@ def environments_dir() -> Path:
     >>> environments_dir().name
     'environments'
     """
-    return Path(__file__).resolve().parents[1] / "data" / "environments"
+    return data_path("environments")
 
 
 def world_names() -> list[str]:

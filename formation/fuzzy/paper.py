@@ -18,18 +18,25 @@ References
 """
 
 import tomllib
-from pathlib import Path
 
+from formation._data import data_path
 from formation.fuzzy._validation import choice, finite_float
 from formation.fuzzy.sets import GaussianSet, IT2GaussianSet
 from formation.fuzzy.systems import InputVariable, IT2System, OutputVariable, RuleTable, T1System
 
-__all__ = ["PAPER_KINDS", "PARAMETERS_PATH", "paper_flc", "paper_parameters", "paper_rules"]
+__all__ = [
+    "PAPER_KINDS",
+    "PARAMETERS_PATH",
+    "build_system",
+    "paper_flc",
+    "paper_parameters",
+    "paper_rules",
+]
 
 #: The three controllers of the paper.
 PAPER_KINDS = ("it2", "t1-8", "t1-27")
 #: Where the controllers' parameters live.
-PARAMETERS_PATH = Path(__file__).resolve().parents[2] / "data" / "fuzzy" / "paper_controllers.toml"
+PARAMETERS_PATH = data_path("fuzzy", "paper_controllers.toml")
 
 _RULE_TABLES = {"it2": "table1", "t1-8": "table1", "t1-27": "rules27"}
 _INPUT_TERMS = {"it2": "two_terms", "t1-8": "two_terms", "t1-27": "three_terms"}
@@ -137,7 +144,55 @@ def paper_flc(kind, *, fou_scale=1.0, t_norm="product", defuzzifier="cos"):
     if kind == "it2" and defuzzifier != "cos":
         raise ValueError(f"`defuzzifier` applies to the type-1 kinds only, got {defuzzifier!r}")
     params = paper_parameters()
-    type2 = kind == "it2"
+    spec_in = params["inputs"]
+    return build_system(
+        [(name, spec_in["domain"], spec_in[_INPUT_TERMS[kind]], spec_in["unit"])
+         for name in spec_in["names"]],
+        params["outputs"],
+        paper_rules(kind),
+        type2=kind == "it2",
+        fou_scale=fou_scale,
+        t_norm=t_norm,
+        defuzzifier=defuzzifier,
+    )  # fmt: skip
+
+
+def build_system(inputs, outputs, rules, *, type2, fou_scale=1.0, t_norm="product",
+                 defuzzifier="cos"):  # fmt: skip
+    """Build a Gaussian fuzzy system from parameter tables (the TOML files' layout).
+
+    Parameters
+    ----------
+    inputs : sequence of (name, domain, terms, unit)
+        One entry per input; ``terms`` maps a term name to ``{"mean", "sigma"}`` and, for an
+        interval type-2 system, ``"delta"`` (the half-width of the uncertain mean).
+    outputs : mapping of name to dict
+        Per output: ``domain``, ``unit``, ``fallback``, ``n_points`` and the terms as above.
+    rules : RuleTable
+        The rules.
+    type2 : bool
+        Interval type-2 sets with uncertain means ``mean +/- delta * fou_scale`` (Eq. 18), or
+        the type-1 principal Gaussians (Eq. 17).
+    fou_scale : float
+        Scales every ``delta``; ignored for type-1.
+    t_norm : {"product", "minimum"}
+        The antecedents' t-norm (Eq. 19).
+    defuzzifier : {"cos", "centroid"}
+        Type-1 only: centre of sets or centroid.
+
+    Returns
+    -------
+    IT2System or T1System
+        The system.
+
+    Examples
+    --------
+    >>> p = paper_parameters()
+    >>> ins = [(n, p["inputs"]["domain"], p["inputs"]["two_terms"], "px")
+    ...        for n in p["inputs"]["names"]]
+    >>> build_system(ins, p["outputs"], paper_rules("it2"), type2=True).n_rules
+    8
+    """
 
     def make(spec):
         if type2:
@@ -148,14 +203,11 @@ def paper_flc(kind, *, fou_scale=1.0, t_norm="product", defuzzifier="cos"):
     def terms(table):
         return {name: make(spec) for name, spec in table.items() if isinstance(spec, dict)}
 
-    spec_in = params["inputs"]
-    inputs = [
-        InputVariable(
-            name, tuple(spec_in["domain"]), terms(spec_in[_INPUT_TERMS[kind]]), spec_in["unit"]
-        )
-        for name in spec_in["names"]
+    input_vars = [
+        InputVariable(name, tuple(domain), terms(table), unit)
+        for name, domain, table, unit in inputs
     ]
-    outputs = [
+    output_vars = [
         OutputVariable(
             name,
             tuple(spec["domain"]),
@@ -164,9 +216,8 @@ def paper_flc(kind, *, fou_scale=1.0, t_norm="product", defuzzifier="cos"):
             unit=spec["unit"],
             n_points=spec["n_points"],
         )
-        for name, spec in params["outputs"].items()
+        for name, spec in outputs.items()
     ]
-    rules = paper_rules(kind)
     if type2:
-        return IT2System(inputs, outputs, rules, t_norm=t_norm)
-    return T1System(inputs, outputs, rules, t_norm=t_norm, defuzzifier=defuzzifier)
+        return IT2System(input_vars, output_vars, rules, t_norm=t_norm)
+    return T1System(input_vars, output_vars, rules, t_norm=t_norm, defuzzifier=defuzzifier)
