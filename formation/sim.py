@@ -606,7 +606,14 @@ class SimResult:
             - ``takeover_time_s``: first time a robot that started as a follower became a
               leader, NaN if none did;
             - ``nonfinite_commands``: commands (v or omega entries) that were NaN or infinite
-              and were replaced by 0.
+              and were replaced by 0;
+            - ``max_abs_omega_rad_s``: the largest applied turn rate of any robot, rad/s;
+            - ``omega_total_variation_rad_s``: the total variation of the applied turn rate,
+              :math:`\\sum_k |\\omega_{k+1} - \\omega_k|`, per robot (summed over robots and
+              divided by their number), rad/s;
+            - ``omega_rate_rms_rad_s2``: the root mean square of
+              :math:`(\\omega_{k+1} - \\omega_k) / dt` over every step of every moving robot,
+              rad/s^2 (smoothness: lower is smoother).
         """
         return pd.DataFrame(self._summary)
 
@@ -907,6 +914,12 @@ class _Simulation:
         self.ferr_sum = np.zeros(r)
         self.ferr_n = np.zeros(r, dtype=np.int64)
         self.nonfinite = np.zeros(r, dtype=np.int64)
+        # Turn-rate smoothness (applied omega of moving robots): max |omega|, sum |d omega|,
+        # sum (d omega / dt)^2 and the number of robot-steps summed.
+        self.w_max = np.zeros(r)
+        self.w_tv = np.zeros(r)
+        self.w_sq = np.zeros(r)
+        self.w_n = np.zeros(r, dtype=np.int64)
         self.ranges = np.full((r, n, self.K), config.sensor.max_range)
         self.valid = np.ones((r, n, self.K), dtype=bool)
         self.cmd = np.zeros((r, n, 2))
@@ -1220,7 +1233,8 @@ class _Simulation:
     _LIVE = ("pose", "vel", "crashed", "stopped", "present", "roles", "lidx", "a_d", "phi_d",
              "b", "target", "target_r", "path", "min_clear", "min_gap", "ferr_sum", "ferr_n",
              "nonfinite", "ranges", "valid", "cmd", "d_table", "buf_gauss", "buf_unif",
-             "buf_act", "cos_phi", "sin_phi", "pair_gap")  # fmt: skip
+             "buf_act", "cos_phi", "sin_phi", "pair_gap", "w_max", "w_tv", "w_sq",
+             "w_n")  # fmt: skip
 
     def _scatter(self, names):
         """Write live arrays into their full-batch copies (for the records)."""
@@ -1249,7 +1263,7 @@ class _Simulation:
         """Flush finished runs to the global arrays and keep only the live ones."""
         done = self.run[over]
         for name in ("path", "min_clear", "min_gap", "ferr_sum", "ferr_n", "nonfinite", "roles",
-                     "present"):  # fmt: skip
+                     "present", "w_max", "w_tv", "w_sq", "w_n"):  # fmt: skip
             self.final.setdefault(name, {}).update(zip(done.tolist(), getattr(self, name)[over],
                                                        strict=True))  # fmt: skip
         keep = ~over
@@ -1317,6 +1331,12 @@ class _Simulation:
             v[~alive] = 0.0
             w[~alive] = 0.0
             crash, moved = self._move(v, w, t)
+            w_applied = self.vel[..., 1]  # after the move: a robot that hit something stopped
+            dw = np.where(alive, w_applied - w_prev, 0.0)
+            np.maximum(self.w_max, _reduce_robots(np.maximum, np.abs(w_applied)), out=self.w_max)
+            self.w_tv += _reduce_robots(np.add, np.abs(dw))
+            self.w_sq += _reduce_robots(np.add, dw * dw) / (cfg.dt * cfg.dt)
+            self.w_n += _reduce_robots(np.add, alive.astype(np.int64))
 
             k += 1
             self.out["steps"][self.run] = k
@@ -1374,6 +1394,9 @@ class _Simulation:
             "leader_failed": o["leader_failed"],
             "takeover_time_s": o["takeover_t"],
             "nonfinite_commands": final("nonfinite"),
+            "max_abs_omega_rad_s": final("w_max"),
+            "omega_total_variation_rad_s": final("w_tv") / n,
+            "omega_rate_rms_rad_s2": np.sqrt(final("w_sq") / np.maximum(final("w_n"), 1)),
         }
         events = pd.DataFrame(self.events, columns=["run", "t", "robot", "kind", "detail"])
         events = events.sort_values(["run", "t"], kind="stable").reset_index(drop=True)

@@ -23,25 +23,52 @@ TABLE_1_PRINTED = [
 ]
 
 
-def test_table1_is_the_paper_table_with_rule_8_read_as_straight():
+def test_table1_as_printed_is_the_paper_table_with_rule_8_read_as_straight():
     expected = [row if i < 7 else (*row[:4], "ST") for i, row in enumerate(TABLE_1_PRINTED)]
+    assert list(paper_rules("it2", rules="printed").rows) == expected
+    assert paper_rules("t1-8", rules="printed") == paper_rules("it2", rules="printed")
+
+
+def test_table1_corrected_differs_from_print_in_rules_7_and_8_only():
+    # Rule 7 read as the mirror of rule 4 (errata F12), rule 8's "FS" as ST (errata F5).
+    expected = list(TABLE_1_PRINTED)
+    expected[6] = ("F", "F", "N", "MD", "LF")
+    expected[7] = ("F", "F", "F", "FS", "ST")
     assert list(paper_rules("it2").rows) == expected
     assert paper_rules("t1-8") == paper_rules("it2")
 
 
-def test_27_rule_base_covers_every_combination_once():
-    rows = paper_rules("t1-27").rows
+def test_table1_corrected_is_mirror_symmetric():
+    # Swapping left and right sensors swaps LF and RG in every rule (rule 6, F N F, must
+    # pick a side, so it is the one exception).
+    mirror = {"LF": "RG", "RG": "LF", "ST": "ST"}
+    rows = {row[:3]: row[3:] for row in paper_rules("it2").rows}
+    for (left, front, right), (velocity, steering) in rows.items():
+        if left == right:
+            continue
+        assert rows[(right, front, left)] == (velocity, mirror[steering]), (left, front, right)
+
+
+@pytest.mark.parametrize("reading", ["corrected", "printed"])
+def test_27_rule_base_covers_every_combination_once(reading):
+    rows = paper_rules("t1-27", rules=reading).rows
     antecedents = [row[:3] for row in rows]
     assert sorted(antecedents) == sorted(itertools.product("NMF", repeat=3))
 
 
-def test_27_rule_base_reproduces_table1_at_the_near_far_corners():
-    corners = [row for row in paper_rules("t1-27").rows if "M" not in row[:3]]
-    assert sorted(corners) == sorted(paper_rules("it2").rows)
+@pytest.mark.parametrize("reading", ["corrected", "printed"])
+def test_27_rule_base_reproduces_table1_at_the_near_far_corners(reading):
+    corners = [row for row in paper_rules("t1-27", rules=reading).rows if "M" not in row[:3]]
+    assert sorted(corners) == sorted(paper_rules("it2", rules=reading).rows)
 
 
-def _principle(left, front, right):
-    """The design principle of the 27-rule base, as written in the errata (F10)."""
+def test_paper_rules_rejects_an_unknown_reading():
+    with pytest.raises(ValueError, match="`rules`"):
+        paper_rules("it2", rules="mirrored")
+
+
+def _principle(left, front, right, *, printed):
+    """The design principle of the 27-rule base, as written in the errata (F10, F12)."""
     level = {"N": 0, "M": 1, "F": 2}
     lv, fv, rv = level[left], level[front], level[right]
     s = lv + fv + rv
@@ -49,15 +76,16 @@ def _principle(left, front, right):
     if lv < rv:
         steering = "RG"
     elif lv > rv:
-        steering = "ST" if fv == 2 else "LF"
+        steering = "ST" if (printed and fv == 2) else "LF"
     else:
         steering = "LF" if (fv == 0 and lv > 0) else "ST"
     return velocity, steering
 
 
-def test_27_rule_base_follows_its_stated_principle():
-    for row in paper_rules("t1-27").rows:
-        assert row[3:] == _principle(*row[:3]), f"rule {row}"
+@pytest.mark.parametrize("reading", ["corrected", "printed"])
+def test_27_rule_base_follows_its_stated_principle(reading):
+    for row in paper_rules("t1-27", rules=reading).rows:
+        assert row[3:] == _principle(*row[:3], printed=reading == "printed"), f"rule {row}"
 
 
 def test_27_rule_velocity_never_drops_when_a_sensor_opens_up():
@@ -118,23 +146,29 @@ def test_paper_flc_maps_readings_to_velocity_and_steering(kind, rng):
     assert np.all((y[..., 1] >= -180) & (y[..., 1] <= 180))
 
 
+@pytest.mark.parametrize("reading", ["corrected", "printed"])
 @pytest.mark.parametrize("kind", ["it2", "t1-8", "t1-27"])
-def test_paper_flc_behaves_as_its_rules_read(kind):
-    y = paper_flc(kind).infer(
+def test_paper_flc_behaves_as_its_rules_read(kind, reading):
+    y = paper_flc(kind, rules=reading).infer(
         [
             [300.0, 300.0, 300.0],  # open space: fast and straight (rule 8)
             [0.0, 0.0, 0.0],  # boxed in: slow and straight (rule 1)
             [0.0, 300.0, 300.0],  # wall on the left: turn right (rule 4)
             [300.0, 0.0, 0.0],  # front and right blocked: turn left (rule 5)
-            [300.0, 300.0, 0.0],  # wall on the right, front open: straight on (rule 7)
+            [300.0, 300.0, 0.0],  # wall on the right, front open (rule 7)
         ]
     )
     velocity, steering = y[:, 0], y[:, 1]
-    # Within a degree of straight: the 27-rule base's asymmetric rules fire a little.
+    # Nearly straight: the rules that pick a side (rule 6, and rule 7 read as LF) fire a
+    # little even in open space (under a degree) and when boxed in (under 5 degrees).
     assert velocity[0] > 250 and abs(steering[0]) < 1.0
-    assert velocity[1] < 120 and abs(steering[1]) < 1.0
+    assert velocity[1] < 120 and abs(steering[1]) < 5.0
     assert steering[2] > 60 and steering[3] < -60
-    assert abs(steering[4]) < 30 and velocity[4] > velocity[1]
+    if reading == "printed":
+        assert abs(steering[4]) < 30  # straight on, as printed
+    else:
+        assert steering[4] < -60  # turn left, away from the right wall (errata F12)
+    assert velocity[4] > velocity[1]
     assert velocity[0] > velocity[2] > velocity[1]
 
 

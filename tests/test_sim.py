@@ -402,11 +402,30 @@ def test_summary_columns_are_documented_and_typed():
     cols = ["run", "seed", "world", "outcome", "success", "success_without_collision",
             "time_to_target_s", "steps", "t_end_s", "collisions", "robot_collisions",
             "min_clearance_px", "min_robot_gap_px", "formation_rmse_px", "path_length_px",
-            "leader_failed", "takeover_time_s", "nonfinite_commands"]  # fmt: skip
+            "leader_failed", "takeover_time_s", "nonfinite_commands", "max_abs_omega_rad_s",
+            "omega_total_variation_rad_s", "omega_rate_rms_rad_s2"]  # fmt: skip
     assert list(s.columns) == cols
     assert s.success.dtype == bool and s.collisions.dtype.kind == "i"
     for col in cols:
         assert col in (simulate.__doc__ or "") + (type(res).summary.__doc__ or "")
+
+
+def test_summary_smoothness_matches_the_recorded_turn_rates():
+    # Reference: the same statistics computed from the recorded applied velocities.
+    w = load_world("six-obstacles")
+    res = simulate(w, leader=GoToTarget(gain=4.0), follower=GoToTarget(gain=1.0),
+                   seeds=[0, 1, 2], config=SimConfig(t_max=40.0, actuator_noise=0.2))  # fmt: skip
+    s = res.summary()
+    for r in range(3):
+        n = res.steps[r]
+        omega = res.velocity[1 : n + 1, r, :, 1]  # applied over steps 1..n
+        prev = res.velocity[0:n, r, :, 1]
+        moving = ~res.crashed[0:n, r] & res.present[0:n, r]  # could move at step start
+        dw = np.where(moving, omega - prev, 0.0)
+        assert_allclose(s.max_abs_omega_rad_s[r], np.abs(omega).max())
+        assert_allclose(s.omega_total_variation_rad_s[r], np.abs(dw).sum() / 2)
+        rms = np.sqrt((dw**2).sum() / res.config.dt**2 / max(moving.sum(), 1))
+        assert_allclose(s.omega_rate_rms_rad_s2[r], rms)
 
 
 def test_eight_robot_column():

@@ -15,6 +15,7 @@ from formation.fuzzy.inference import T_NORMS, firing_interval, t_norm
 from formation.fuzzy.paper import (
     PAPER_KINDS,
     PARAMETERS_PATH,
+    RULE_READINGS,
     paper_flc,
     paper_parameters,
     paper_rules,
@@ -62,6 +63,7 @@ __all__ = [
     "OUT_OF_DOMAIN",
     "PAPER_KINDS",
     "PARAMETERS_PATH",
+    "RULE_READINGS",
     "TYPE_REDUCTION_METHODS",
     "T_NORMS",
     "FuzzySet",

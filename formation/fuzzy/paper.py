@@ -27,6 +27,7 @@ from formation.fuzzy.systems import InputVariable, IT2System, OutputVariable, Ru
 __all__ = [
     "PAPER_KINDS",
     "PARAMETERS_PATH",
+    "RULE_READINGS",
     "build_system",
     "paper_flc",
     "paper_parameters",
@@ -39,6 +40,8 @@ PAPER_KINDS = ("it2", "t1-8", "t1-27")
 PARAMETERS_PATH = data_path("fuzzy", "paper_controllers.toml")
 
 _RULE_TABLES = {"it2": "table1", "t1-8": "table1", "t1-27": "rules27"}
+#: The two readings of Table 1 (errata F12): rule 7's steering read as LF, or as printed.
+RULE_READINGS = ("corrected", "printed")
 _INPUT_TERMS = {"it2": "two_terms", "t1-8": "two_terms", "t1-27": "three_terms"}
 
 
@@ -61,13 +64,17 @@ def paper_parameters():
         return tomllib.load(handle)
 
 
-def paper_rules(kind):
+def paper_rules(kind, *, rules="corrected"):
     """Return the rule table of one of the paper's controllers.
 
     Parameters
     ----------
     kind : {"it2", "t1-8", "t1-27"}
         The controller: Table 1's 8 rules for the first two, the 27-rule base for the last.
+    rules : {"corrected", "printed"}
+        The reading of Table 1 (errata F5, F12): ``"corrected"`` reads rule 8's steering "FS"
+        as ST and rule 7's steering ST as LF (the mirror of rule 4); ``"printed"`` changes
+        only rule 8. The 27-rule base follows the chosen reading.
 
     Returns
     -------
@@ -85,14 +92,14 @@ def paper_rules(kind):
     ('N', 'N', 'F', 'SL', 'RG')
     """
     choice("kind", kind, PAPER_KINDS)
-    rules = paper_parameters()["rules"]
-    columns = rules["columns"]
-    return RuleTable(
-        tuple(columns[:3]), tuple(columns[3:]), tuple(map(tuple, rules[_RULE_TABLES[kind]]))
-    )
+    choice("rules", rules, RULE_READINGS)
+    tables = paper_parameters()["rules"]
+    columns = tables["columns"]
+    key = _RULE_TABLES[kind] + ("_as_printed" if rules == "printed" else "")
+    return RuleTable(tuple(columns[:3]), tuple(columns[3:]), tuple(map(tuple, tables[key])))
 
 
-def paper_flc(kind, *, fou_scale=1.0, t_norm="product", defuzzifier="cos"):
+def paper_flc(kind, *, fou_scale=1.0, t_norm="product", defuzzifier="cos", rules="corrected"):
     """Build one of the paper's fuzzy controllers as a batched system.
 
     Parameters
@@ -109,6 +116,8 @@ def paper_flc(kind, *, fou_scale=1.0, t_norm="product", defuzzifier="cos"):
     defuzzifier : {"cos", "centroid"}, default "cos"
         Type-1 kinds only: centre of sets (the default, the zero-FOU limit of the IT2
         controller) or the centroid of the aggregated output.
+    rules : {"corrected", "printed"}, default "corrected"
+        The reading of Table 1 (:func:`paper_rules`; errata F12).
 
     Returns
     -------
@@ -131,8 +140,8 @@ def paper_flc(kind, *, fou_scale=1.0, t_norm="product", defuzzifier="cos"):
     Examples
     --------
     >>> flc = paper_flc("it2")
-    >>> flc.infer([300.0, 300.0, 300.0]).round(2)  # open space: fast, straight
-    array([329.11,   0.  ])
+    >>> flc.infer([300.0, 300.0, 300.0]).round(2)  # open space: fast, (nearly) straight
+    array([329.11,  -0.48])
     """
     choice("kind", kind, PAPER_KINDS)
     fou_scale = finite_float("fou_scale", fou_scale)
@@ -149,7 +158,7 @@ def paper_flc(kind, *, fou_scale=1.0, t_norm="product", defuzzifier="cos"):
         [(name, spec_in["domain"], spec_in[_INPUT_TERMS[kind]], spec_in["unit"])
          for name in spec_in["names"]],
         params["outputs"],
-        paper_rules(kind),
+        paper_rules(kind, rules=rules),
         type2=kind == "it2",
         fou_scale=fou_scale,
         t_norm=t_norm,
