@@ -6,7 +6,17 @@ land, ``kinematics`` (Eqs 1-16), ``fuzzy`` (Eqs 17-23, Table 1), ``world`` and `
 This module re-exports the public names and does nothing else.
 """
 
-from formation import constants, fuzzy, kinematics, sensors, sim, world
+from formation import constants, controllers, experiments, fuzzy, kinematics, sensors, sim, world
 
-__all__ = ["__version__", "constants", "fuzzy", "kinematics", "sensors", "sim", "world"]
+__all__ = [
+    "__version__",
+    "constants",
+    "controllers",
+    "experiments",
+    "fuzzy",
+    "kinematics",
+    "sensors",
+    "sim",
+    "world",
+]
 __version__ = "0.1.0"

@@ -1,23 +1,183 @@
 """Command-line interface: ``python -m formation``.
 
-Subcommands are added by the issues that build what they run; for now the interface only
-reports the version.
+``python -m formation run --env ENV --leader KIND --follower KIND --out DIR`` runs a batch of
+seeded simulations of one scenario and writes ``DIR/summary.csv`` (one row per run) and, for
+a single run, ``DIR/trajectory.csv``. The same arguments give the same files, byte for byte.
+A bad argument exits with status 2 and a one-line message naming it; a finished command
+exits 0 whether or not the robots succeeded.
 """
 
 import argparse
+import math
+import os
 import sys
+import tempfile
+from pathlib import Path
 
 from formation import __version__
+from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
+from formation.fuzzy import RULE_READINGS
+
+__all__ = ["build_parser", "main"]
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line on stderr, exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
+def _seed(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
+    return value
+
+
+def _non_negative(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number >= 0, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
+    return value
+
+
+def _positive(text):
+    value = _non_negative(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError(f"must be a number > 0, got {text!r}")
+    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``python -m formation``."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="python -m formation",
         description="Leader-follower formation control with interval type-2 fuzzy logic.",
     )
     parser.add_argument("--version", action="version", version=f"formation {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    run = sub.add_parser("run", help="simulate one scenario for a batch of seeds")
+    run.add_argument(
+        "--env",
+        required=True,
+        help="environment name (e.g. six-obstacles) or path to a .toml file",
+    )
+    run.add_argument("--leader", required=True, choices=LEADER_KINDS, help="leader controller")
+    run.add_argument(
+        "--follower", required=True, choices=FOLLOWER_KINDS, help="follower controller"
+    )
+    run.add_argument("--out", required=True, type=Path, help="output folder (created)")
+    run.add_argument(
+        "--runs", type=_positive_int, default=1, help="batched runs, seeds S..S+R-1 (default 1)"
+    )
+    run.add_argument("--seed", type=_seed, default=0, help="first seed S (default 0)")
+    run.add_argument(
+        "--sensor-noise",
+        type=_non_negative,
+        default=0.0,
+        metavar="SIGMA_PX",
+        help="Gaussian noise on range readings, px (default 0)",
+    )
+    run.add_argument(
+        "--actuator-noise",
+        type=_non_negative,
+        default=0.0,
+        metavar="FRACTION",
+        help="relative actuator noise (default 0)",
+    )
+    run.add_argument(
+        "--leader-fails-at",
+        type=_non_negative,
+        default=None,
+        metavar="SECONDS",
+        help="the leader fails (stops) at this time",
+    )
+    run.add_argument(
+        "--leader-failure",
+        choices=("stop", "disappear"),
+        default="stop",
+        help="what a failed leader does (default stop)",
+    )
+    run.add_argument(
+        "--rules",
+        choices=RULE_READINGS,
+        default="corrected",
+        help="reading of Table 1 (default corrected; see the errata)",
+    )
+    run.add_argument(
+        "--no-takeover", action="store_true", help="followers never take over from a failed leader"
+    )
+    run.add_argument("--t-max", type=_positive, default=300.0, metavar="SECONDS",
+                     help="time limit of a run (default 300)")  # fmt: skip
+    run.set_defaults(subparser=run)
     return parser
+
+
+def _write_csv_atomically(frame, path):
+    """Write a CSV to a temporary name in the same folder, then rename it into place."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", newline="") as handle:
+            frame.to_csv(handle, index=False, lineterminator="\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _run(args, parser) -> int:
+    from dataclasses import replace
+
+    from formation.experiments import run_scenario
+    from formation.sim import SimConfig
+    from formation.world import world_names
+
+    env = args.env
+    if not env.endswith(".toml") and env not in world_names():
+        known = ", ".join(world_names())
+        parser.error(f"argument --env: unknown environment {env!r} (known: {known}, or a .toml)")
+    if env.endswith(".toml") and not Path(env).is_file():
+        parser.error(f"argument --env: no such file {env!r}")
+    try:
+        scenario = run_scenario(
+            env, leader=args.leader, follower=args.follower,
+            seeds=range(args.seed, args.seed + args.runs),
+            config=replace(SimConfig(), t_max=args.t_max), sensor_noise=args.sensor_noise,
+            actuator_noise=args.actuator_noise, leader_fails_at=args.leader_fails_at,
+            leader_failure=args.leader_failure, rules=args.rules,
+            takeover=not args.no_takeover, record=args.runs == 1,
+        )  # fmt: skip
+    except ValueError as err:  # a malformed environment file, or a bad combination
+        parser.error(f"argument --env: {err}" if ".toml" in str(err) else str(err))
+    out = args.out
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        parser.error(f"argument --out: cannot create {str(out)!r}: {err.strerror}")
+    _write_csv_atomically(scenario.summary(), out / "summary.csv")
+    if args.runs == 1:
+        _write_csv_atomically(scenario.trajectory(0), out / "trajectory.csv")
+    s = scenario.summary()
+    print(f"{args.runs} run(s) of {env}: {int(s.success.sum())} reached the target; "
+          f"wrote {out / 'summary.csv'}")  # fmt: skip
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -31,9 +191,11 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        0 on success; argparse exits with 2 on a bad argument.
+        0 when the command finished (whatever the robots did); a bad argument exits with 2.
     """
     parser = build_parser()
-    parser.parse_args(sys.argv[1:] if argv is None else argv)
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
+    if args.command == "run":
+        return _run(args, args.subparser)
     parser.print_help()
     return 0

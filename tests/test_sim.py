@@ -316,8 +316,8 @@ def test_supervisor_role_change_takes_effect_at_once():
         return roles, leader_index
 
     res = simulate(load_world("open"), leader=ConstantController(8.0, 0.0),
-                   follower=ConstantController(0.0, 0.0), seeds=[0], supervisor=_Supervisor(promote),
-                   config=SimConfig(t_max=3.0))  # fmt: skip
+                   follower=ConstantController(0.0, 0.0), seeds=[0],
+                   supervisor=_Supervisor(promote), config=SimConfig(t_max=3.0))  # fmt: skip
     x1 = res.poses[:, 0, 1, 0]
     assert_allclose(x1[:11], x1[0])  # a still follower until t = 1 s
     assert x1[11] > x1[10]  # leads, with the leader's command, from the step at t = 1 s

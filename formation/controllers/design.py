@@ -141,8 +141,9 @@ class ControllerSet:
         The take-over rule, or None for fixed roles.
     scaling : OutputScaling
         The output scaling every fuzzy controller uses.
-    design : PIDDesign
-        The PID loops (used by the PID kinds and every crisp avoidance).
+    design : PIDDesign or None
+        The PID loops, when a PID or DOK controller needs them (their crisp avoidance runs a
+        PID); None for fuzzy leaders with fuzzy followers.
     """
 
     leader: object
@@ -207,7 +208,8 @@ def make_controllers(leader, follower, *, config=None, b=10.0, takeover=True, fo
         raise ValueError(f"`follower` must be one of {FOLLOWER_KINDS}, got {follower!r}")
     config = SimConfig() if config is None else config
     scaling = paper_scaling() if scaling is None else scaling
-    design = ziegler_nichols_design(config, b=b)
+    needs_pid = leader == "pid" or follower in ("pid", "desai")
+    design = ziegler_nichols_design(config, b=b) if needs_pid else None
     cruise = constants.REFERENCE_VELOCITY_IT2_PX_S
     common = {"arbitration": arbitration, "sensor": config.sensor}
     if leader == "pid":

@@ -19,7 +19,6 @@ References
 
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 __all__ = [
@@ -88,8 +87,10 @@ class LoopModel:
         if not isinstance(self.pade_order, int) or not 1 <= self.pade_order <= 10:
             raise ValueError(f"`pade_order` must be an integer in 1..10, got {self.pade_order!r}")
 
-    def plant(self) -> control.TransferFunction:
+    def plant(self):
         """Return the plant transfer function, delay as a Pade approximation."""
+        import control  # python-control takes seconds to import: only when a model is used
+
         num, den = control.pade(self.delay_s, self.pade_order)
         integrator_lag = control.tf([self.gain], [self.lag_s, 1.0, 0.0])
         return integrator_lag * control.tf(num, den)
@@ -133,8 +134,10 @@ class PIDGains:
             return 0.0
         return self.kd / (self.kp * self.derivative_filter)
 
-    def transfer_function(self) -> control.TransferFunction:
+    def transfer_function(self):
         """Return the controller ``C(s) = kp + ki/s + kd s / (1 + Tf s)``."""
+        import control
+
         tf_ = self.derivative_time_constant
         s = control.tf("s")
         c = control.tf([self.kp], [1.0]) + self.ki / s
@@ -176,6 +179,8 @@ def ultimate_gain(model: LoopModel) -> tuple[float, float]:
     >>> round(ku, 3), round(tu, 3)  # analytic: pi / (2 T) = 15.708, 4 T = 0.4
     (15.708, 0.4)
     """
+    import control
+
     gm, _pm, wcg, _wcp = control.margin(model.plant())
     if not (np.isfinite(gm) and np.isfinite(wcg) and wcg > 0):
         raise ValueError(f"`model` has no finite ultimate gain (gain margin {gm!r})")
@@ -217,7 +222,7 @@ def ziegler_nichols(ku: float, tu: float, *, rule: str = "pid") -> PIDGains:
     return PIDGains(kp=kp, ki=ki, kd=kd)
 
 
-def closed_loop(model: LoopModel, gains: PIDGains) -> control.TransferFunction:
+def closed_loop(model: LoopModel, gains: PIDGains):
     """Return the unity-feedback closed loop ``C P / (1 + C P)`` of a model and PID gains.
 
     Examples
@@ -227,6 +232,8 @@ def closed_loop(model: LoopModel, gains: PIDGains) -> control.TransferFunction:
     >>> bool(np.all(np.real(cl.poles()) < 0))
     True
     """
+    import control
+
     return control.feedback(gains.transfer_function() * model.plant(), 1)
 
 

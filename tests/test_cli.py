@@ -1,0 +1,131 @@
+"""Tests of the command line, `python -m formation run` (the contract of issue 5)."""
+
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+
+from formation.experiments import SUMMARY_COLUMNS
+
+REQUIRED = ["run", "seed", "env", "leader", "follower", "success", "time_to_target_s", "steps",
+            "collisions", "min_clearance_px", "formation_rmse_px", "path_length_px",
+            "max_abs_omega_rpm", "leader_failed", "takeover_time_s"]  # fmt: skip
+
+
+def _cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "formation", *args], capture_output=True,
+                          text=True, cwd=cwd, timeout=600)  # fmt: skip
+
+
+def _run(out, *extra, env="open"):
+    return _cli("run", "--env", env, "--leader", "it2", "--follower", "it2", "--out", str(out),
+                "--t-max", "60", *extra)  # fmt: skip
+
+
+def test_run_writes_summary_and_trajectory_for_one_run(tmp_path):
+    result = _run(tmp_path / "out")
+    assert result.returncode == 0, result.stderr
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv")
+    assert list(summary.columns) == list(SUMMARY_COLUMNS)
+    assert set(REQUIRED) <= set(summary.columns) and len(summary) == 1
+    traj = pd.read_csv(tmp_path / "out" / "trajectory.csv")
+    assert list(traj.columns) == ["t", "robot", "role", "x", "y", "theta", "v", "omega"]
+    assert set(traj.role) == {"leader", "follower"} and traj.robot.nunique() == 2
+    assert not list((tmp_path / "out").glob(".*.tmp"))  # nothing half-written left behind
+
+
+def test_run_batches_seeds_and_writes_no_trajectory(tmp_path):
+    result = _run(tmp_path / "out", "--runs", "3", "--seed", "5", "--sensor-noise", "2")
+    assert result.returncode == 0, result.stderr
+    summary = pd.read_csv(tmp_path / "out" / "summary.csv")
+    assert summary.seed.tolist() == [5, 6, 7] and summary.run.tolist() == [0, 1, 2]
+    assert not (tmp_path / "out" / "trajectory.csv").exists()
+
+
+def test_run_is_byte_for_byte_reproducible_across_processes(tmp_path):
+    args = ("--sensor-noise", "3", "--actuator-noise", "0.1", "--leader-fails-at", "20")
+    a, b = _run(tmp_path / "a", *args), _run(tmp_path / "b", *args)
+    assert a.returncode == b.returncode == 0
+    for name in ("summary.csv", "trajectory.csv"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
+def test_run_exits_zero_when_the_robots_fail(tmp_path):
+    # A 5 s limit: nobody reaches the target, the command still finished.
+    result = _cli("run", "--env", "six-obstacles", "--leader", "pid", "--follower", "desai",
+                  "--out", str(tmp_path / "o"), "--t-max", "5")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert not pd.read_csv(tmp_path / "o" / "summary.csv").success.any()
+
+
+def test_run_leader_failure_is_reported(tmp_path):
+    result = _run(tmp_path / "o", "--leader-fails-at", "10", "--t-max", "150")
+    assert result.returncode == 0, result.stderr
+    s = pd.read_csv(tmp_path / "o" / "summary.csv").iloc[0]
+    assert s.leader_failed and s.takeover_time_s > 10
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["--runs", "0"], "--runs"),
+        (["--runs", "two"], "--runs"),
+        (["--seed", "-1"], "--seed"),
+        (["--sensor-noise", "-3"], "--sensor-noise"),
+        (["--actuator-noise", "nan"], "--actuator-noise"),
+        (["--leader-fails-at", "soon"], "--leader-fails-at"),
+        (["--t-max", "0"], "--t-max"),
+        (["--rules", "mirrored"], "--rules"),
+        (["--bogus"], "--bogus"),
+    ],
+    ids=["runs-zero", "runs-word", "seed", "noise", "actuator", "fails-at", "t-max", "rules",
+         "unknown"],
+)  # fmt: skip
+def test_bad_argument_exits_two_with_one_line_naming_it(tmp_path, args, named):
+    result = _run(tmp_path / "o", *args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and named in lines[0], result.stderr
+    assert "Traceback" not in result.stderr
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["run", "--env", "nowhere", "--leader", "it2", "--follower", "it2", "--out", "o"],
+         "--env"),
+        (["run", "--env", "open", "--leader", "desai", "--follower", "it2", "--out", "o"],
+         "--leader"),
+        (["run", "--env", "open", "--leader", "it2", "--follower", "x", "--out", "o"],
+         "--follower"),
+        (["run", "--env", "open", "--leader", "it2", "--follower", "it2"], "--out"),
+        (["run", "--env", "missing.toml", "--leader", "it2", "--follower", "it2", "--out", "o"],
+         "missing.toml"),
+    ],
+    ids=["env", "leader", "follower", "no-out", "no-file"],
+)  # fmt: skip
+def test_bad_scenario_argument_exits_two(tmp_path, args, named):
+    result = _cli(*args, cwd=tmp_path)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and named in lines[0], result.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_malformed_environment_file_names_the_file_and_the_field(tmp_path, repo_root):
+    text = (repo_root / "data" / "environments" / "open.toml").read_text()
+    bad = tmp_path / "broken.toml"
+    bad.write_text(text.replace("radius = 20", "radius = -5"))
+    result = _run(tmp_path / "o", env=str(bad))
+    assert result.returncode == 2
+    line = result.stderr.strip()
+    assert len(line.splitlines()) == 1 and "broken.toml" in line and "radius" in line, line
+
+
+def test_environment_file_path_runs(tmp_path, repo_root):
+    path = repo_root / "data" / "environments" / "square.toml"
+    result = _run(tmp_path / "o", env=str(path))
+    assert result.returncode == 0, result.stderr
+    assert pd.read_csv(tmp_path / "o" / "summary.csv").env.iloc[0] == "square"
