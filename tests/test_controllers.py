@@ -288,8 +288,12 @@ def test_takeover_in_a_tree_nearest_follower_leads_and_the_other_reattaches():
     # Two followers of robot 0 (a V): when 0 stops, the one nearer to it takes over and the
     # other follows the new leader.
     w = _empty_world()
-    f = Formation(leader_index=(-1, 0, 0), a_d=(0.0, 60.0, 90.0),
-                  phi_d=(0.0, math.radians(150), math.radians(-150)), b=(10.0, 10.0, 10.0))
+    f = Formation(
+        leader_index=(-1, 0, 0),
+        a_d=(0.0, 60.0, 90.0),
+        phi_d=(0.0, math.radians(150), math.radians(-150)),
+        b=(10.0, 10.0, 10.0),
+    )
     start = f.start_poses(w.start)
     sup = TakeOver(dt=0.1, detect_after_s=1.0)
     res = simulate(w, leader=ConstantController(5.0, 0.0), follower=ConstantController(0, 0),
