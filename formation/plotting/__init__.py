@@ -6,6 +6,7 @@ function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 
 from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
+from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_time_series
 from formation.plotting.world import (
     draw_grid,
     draw_robots,
@@ -15,6 +16,7 @@ from formation.plotting.world import (
 )
 
 __all__: list[str] = [
+    "EVENT_MARKERS",
     "draw_grid",
     "draw_robot",
     "draw_robots",
@@ -26,4 +28,6 @@ __all__: list[str] = [
     "plot_formation_geometry",
     "plot_fuzzy_variable",
     "plot_paths",
+    "plot_run",
+    "plot_time_series",
 ]

@@ -1,0 +1,141 @@
+"""Plots of finished scenarios: paths with events marked, and time series.
+
+Every function takes ``ax=None`` (or ``axes=None``) and returns what it drew.
+"""
+
+import math
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from formation.plotting.world import _axes, draw_trajectories, draw_world
+
+__all__ = ["EVENT_MARKERS", "plot_run", "plot_time_series"]
+
+#: How :func:`plot_run` marks events: kind -> (marker, colour, label).
+EVENT_MARKERS = {
+    "crash": ("X", "tab:red", "crash"),
+    "robot-collision": ("X", "tab:purple", "robot collision"),
+    "leader-failure": ("s", "black", "leader fails"),
+    "role-change": ("*", "gold", "take-over"),
+}
+
+_ROBOT_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
+                  "tab:pink", "tab:olive", "tab:cyan")  # fmt: skip
+
+
+def plot_run(scenario, run=0, ax=None, *, every=40, title=None, legend=True):
+    """Draw one run like the paper's figures: world, paths, start, target, events marked.
+
+    Parameters
+    ----------
+    scenario : formation.experiments.Scenario
+        A finished scenario, run with ``record=True``.
+    run : int
+        Which run of the batch.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw.
+    every : int
+        Draw the robots' discs every this many samples (0: none).
+    title : str, optional
+        Title; by default the kinds and the outcome.
+    legend : bool
+        Add a legend of robots and events.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        The axes.
+
+    Examples
+    --------
+    >>> from formation.experiments import run_scenario
+    >>> from formation.sim import SimConfig
+    >>> sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=5.0))
+    >>> plot_run(sc).get_title()
+    'it2 / it2: timeout at 5.0 s'
+    """
+    ax = _axes(ax)
+    res = scenario.result
+    n = int(res.steps[run]) + 1
+    draw_world(scenario.world, ax=ax, title="")
+    poses = res.poses[:n, run]
+    k = poses.shape[1]
+    labels = ["leader"] + [f"follower {i}" if k > 2 else "follower" for i in range(1, k)]
+    draw_trajectories(poses, ax=ax, colors=_ROBOT_COLOURS[:k], labels=labels, every=every)
+    events = res.events[res.events["run"] == run]
+    seen = set()
+    for row in events.itertuples():
+        if row.kind not in EVENT_MARKERS or row.robot < 0:
+            continue
+        if row.kind == "role-change" and "-> LEADER" not in str(row.detail):
+            continue
+        marker, colour, label = EVENT_MARKERS[row.kind]
+        step = min(math.ceil(row.t / res.dt - 1e-9), n - 1)  # a crash is mid-step
+        x, y = res.poses[step, run, row.robot, :2]
+        ax.plot([x], [y], marker=marker, color=colour, ms=11, mec="k", mew=0.6, ls="none",
+                zorder=6, label=None if label in seen else label)  # fmt: skip
+        seen.add(label)
+    if title is None:
+        s = scenario.summary().iloc[run]
+        end = s.time_to_target_s if s.success else n * res.dt - res.dt
+        title = f"{scenario.leader} / {scenario.follower}: {s.outcome} at {end:.1f} s"
+    ax.set_title(title)
+    if legend:
+        ax.legend(loc="lower left", fontsize=7, framealpha=0.8)
+    return ax
+
+
+def plot_time_series(scenario, run=0, robot=0, *, quantities=("v", "omega_rpm"), axes=None,
+                     label=None, **line_kwargs):  # fmt: skip
+    """Plot one robot's time series: velocity, turn rate (rpm as in Figs 10-11), x, y, theta.
+
+    Parameters
+    ----------
+    scenario : formation.experiments.Scenario
+        A finished scenario, run with ``record=True``.
+    run, robot : int
+        Which run and robot.
+    quantities : sequence of str
+        Any of ``"v"`` (px/s), ``"v_rpm"`` (the fuzzy velocity units, through the scaling),
+        ``"omega"`` (rad/s), ``"omega_rpm"``, ``"x"``, ``"y"``, ``"theta"``.
+    axes : sequence of matplotlib.axes.Axes, optional
+        One per quantity; new stacked axes when omitted.
+    label : str, optional
+        Legend label of the lines.
+    **line_kwargs
+        Passed to ``Axes.plot``.
+
+    Returns
+    -------
+    list of matplotlib.lines.Line2D
+        One line per quantity.
+    """
+    res = scenario.result
+    n = int(res.steps[run]) + 1
+    t = np.arange(n) * res.dt
+    scaling = scenario.controllers.scaling
+    series = {
+        "v": (res.velocity[:n, run, robot, 0], "v (px/s)"),
+        "v_rpm": (scaling.rpm(res.velocity[:n, run, robot, 0]), "v (rpm)"),
+        "omega": (res.velocity[:n, run, robot, 1], "omega (rad/s)"),
+        "omega_rpm": (scaling.omega_rpm(res.velocity[:n, run, robot, 1]), "omega (rpm)"),
+        "x": (res.poses[:n, run, robot, 0], "x (px)"),
+        "y": (res.poses[:n, run, robot, 1], "y (px)"),
+        "theta": (res.poses[:n, run, robot, 2], "theta (rad)"),
+    }
+    unknown = [q for q in quantities if q not in series]
+    if unknown:
+        raise ValueError(f"`quantities` must be among {sorted(series)}, got {unknown}")
+    if axes is None:
+        _, axes = plt.subplots(len(quantities), 1, figsize=(6, 1.8 * len(quantities)),
+                               sharex=True, squeeze=False)  # fmt: skip
+        axes = axes[:, 0]
+    lines = []
+    for ax, q in zip(axes, quantities, strict=True):
+        values, ylabel = series[q]
+        (line,) = ax.plot(t, values, label=label, **line_kwargs)
+        ax.set_ylabel(ylabel)
+        lines.append(line)
+    axes[-1].set_xlabel("t (s)")
+    return lines
