@@ -4,7 +4,13 @@ One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported 
 function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
-from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
+from formation.plotting.fuzzy import (
+    block_diagram_stages,
+    plot_block_diagram,
+    plot_control_surface,
+    plot_firing_boxes,
+    plot_fuzzy_variable,
+)
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
 from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_time_series
@@ -18,12 +24,14 @@ from formation.plotting.world import (
 
 __all__: list[str] = [
     "EVENT_MARKERS",
+    "block_diagram_stages",
     "draw_grid",
     "draw_robot",
     "draw_robots",
     "draw_sensor_rays",
     "draw_trajectories",
     "draw_world",
+    "plot_block_diagram",
     "plot_control_surface",
     "plot_firing_boxes",
     "plot_formation_geometry",

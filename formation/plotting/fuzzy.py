@@ -8,9 +8,15 @@ References
 
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.patches import Rectangle
+from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Rectangle
 
-__all__ = ["plot_control_surface", "plot_firing_boxes", "plot_fuzzy_variable"]
+__all__ = [
+    "block_diagram_stages",
+    "plot_block_diagram",
+    "plot_control_surface",
+    "plot_firing_boxes",
+    "plot_fuzzy_variable",
+]
 
 #: Line colours of the paper's Fig. 3(b): upper MFs red, lower MFs blue.
 UPPER_COLOUR, LOWER_COLOUR = "tab:red", "tab:blue"
@@ -152,3 +158,110 @@ def plot_control_surface(u, v, z, *, ax=None, levels=21, cmap="viridis", vmin=No
     """
     ax = _axes(ax)
     return ax.contourf(u, v, z, levels=levels, cmap=cmap, vmin=vmin, vmax=vmax)
+
+
+def block_diagram_stages(system):
+    """Return the processing stages of a fuzzy controller in the robot's loop (Fig. 2 of [1]_).
+
+    Parameters
+    ----------
+    system : IT2System or T1System
+        The controller; the stages' texts are read from it (inputs, sets, rules, t-norm,
+        type reducer).
+
+    Returns
+    -------
+    list of (str, str)
+        ``(title, detail)`` per stage, in signal order, from the range sensors to the robot.
+        An interval type-2 system has a type reducer between inference and defuzzifier; a
+        type-1 system has none (Section 3 of [1]_: "the major difference within the blocks is
+        that IT2FLC has a type reducer").
+
+    Examples
+    --------
+    >>> from formation.fuzzy import paper_flc
+    >>> [title for title, _ in block_diagram_stages(paper_flc("it2"))]
+    ['Range sensors', 'Fuzzifier', 'Inference', 'Type reducer', 'Defuzzifier', 'Robot']
+    >>> len(block_diagram_stages(paper_flc("t1-8")))
+    5
+    """
+    from formation.fuzzy.systems import IT2System, T1System
+
+    if not isinstance(system, IT2System | T1System):
+        raise ValueError(
+            f"`system` must be an IT2System or a T1System, got {type(system).__name__}"
+        )
+    type2 = isinstance(system, IT2System)
+    names = ", ".join(v.name for v in system.inputs)
+    kinds = sorted({s.kind.replace("-uncertain-", " uncertain ") for v in system.inputs
+                    for s in v.terms.values()})  # fmt: skip
+    terms = "/".join(str(len(v.terms)) for v in system.inputs)
+    outputs = ", ".join(f"{v.name} ({v.unit})" if v.unit else v.name for v in system.outputs)
+    stages = [
+        ("Range sensors", f"crisp {names}"),
+        ("Fuzzifier", f"singleton, {terms} sets\n{', '.join(kinds)}"),
+        ("Inference", f"{system.n_rules} rules, {system.t_norm} t-norm\n"
+         + ("firing intervals (Eq 19)" if type2 else "firing strengths")),
+    ]  # fmt: skip
+    if type2:
+        stages.append(("Type reducer", "centre of sets, KM\n$[y_l, y_r]$ (Eqs 20-22)"))
+        stages.append(("Defuzzifier", f"$(y_l + y_r)/2$ (Eq 23)\n{outputs}"))
+    else:
+        how = {"cos": "centre of sets", "centroid": "centroid"}[system.defuzzifier]
+        stages.append(("Defuzzifier", f"{how}\n{outputs}"))
+    stages.append(("Robot", "output scaling,\nunicycle (Eq 1)"))
+    return stages
+
+
+def plot_block_diagram(system, *, ax=None):
+    """Draw a fuzzy controller's blocks in the robot's loop, like Fig. 2 of [1]_.
+
+    Parameters
+    ----------
+    system : IT2System or T1System
+        The controller whose stages (:func:`block_diagram_stages`) are drawn.
+    ax : matplotlib.axes.Axes, optional
+        Where to draw; a new figure when omitted.
+
+    Returns
+    -------
+    dict of str to matplotlib.patches.FancyBboxPatch
+        The box drawn for each stage, by title.
+
+    Examples
+    --------
+    >>> from formation.fuzzy import paper_flc
+    >>> sorted(plot_block_diagram(paper_flc("t1-27")))[:2]
+    ['Defuzzifier', 'Fuzzifier']
+    """
+    ax = _axes(ax)
+    stages = block_diagram_stages(system)
+    width, height, gap = 1.45, 0.7, 0.3
+    boxes = {}
+    for k, (title, detail) in enumerate(stages):
+        x0 = k * (width + gap)
+        box = FancyBboxPatch((x0, 0.0), width, height, boxstyle="round,pad=0.02",
+                             facecolor="0.93" if title != "Type reducer" else "#fde0c5",
+                             edgecolor="k", lw=1.2)  # fmt: skip
+        boxes[title] = ax.add_patch(box)
+        ax.text(x0 + width / 2, height * 0.68, title, ha="center", va="center",
+                fontsize=8.5, weight="bold", wrap=True)  # fmt: skip
+        ax.text(x0 + width / 2, height * 0.3, detail, ha="center", va="center", fontsize=6)
+        if k:
+            ax.add_patch(FancyArrowPatch((x0 - gap, height / 2), (x0, height / 2),
+                                         arrowstyle="-|>", mutation_scale=12))  # fmt: skip
+    right = len(stages) * (width + gap) - gap
+    # The loop closes through the world: the robot's motion changes what the sensors read.
+    low = -0.3
+    ax.plot(
+        [right - width / 2, right - width / 2, width / 2], [0.0, low, low], color="0.4", lw=1.2
+    )
+    ax.add_patch(FancyArrowPatch((width / 2, low), (width / 2, 0.0), arrowstyle="-|>",
+                                 mutation_scale=12, color="0.4"))  # fmt: skip
+    ax.text(right / 2, low - 0.1, "world: obstacles, target and the other robots", ha="center",
+            va="center", fontsize=7.5, color="0.3")  # fmt: skip
+    ax.set_xlim(-0.1, right + 0.1)
+    ax.set_ylim(low - 0.2, height + 0.1)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    return boxes
