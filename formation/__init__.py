@@ -14,6 +14,7 @@ from formation import (
     kinematics,
     metrics,
     sensors,
+    shapes,
     sim,
     world,
 )
@@ -27,6 +28,7 @@ __all__ = [
     "kinematics",
     "metrics",
     "sensors",
+    "shapes",
     "sim",
     "world",
 ]

@@ -121,6 +121,10 @@ class SimConfig:
         Robot disc radius, px (the paper's 35 px diameter).
     leader_fails_at : float or None
         Time, s, at which the robots that lead at that moment fail; None for no failure.
+    failing_robots : tuple of int
+        The robots that fail at ``leader_fails_at``, by index; empty (the default) for the
+        robots that lead at that moment. A follower in the middle of a chain or a tree fails
+        the same way, and its own followers lose their leader (errata M2).
     leader_failure : {"stop", "disappear"}
         What a failed leader does: stop where it is (still an obstacle, still seen) or vanish
         (no longer seen, not an obstacle, and its followers lose sight of it).
@@ -156,6 +160,7 @@ class SimConfig:
     sensor: SensorModel = field(default_factory=SensorModel)
     robot_radius: float = constants.ROBOT_RADIUS_PX
     leader_fails_at: float | None = None
+    failing_robots: tuple[int, ...] = ()
     leader_failure: str = "stop"
     crashed_leader: str = "stay"
     end_on_collision: bool = False
@@ -180,6 +185,13 @@ class SimConfig:
         ):
             raise ValueError(
                 f"`leader_fails_at` must be None or a time >= 0, got {self.leader_fails_at!r}"
+            )
+        if not (isinstance(self.failing_robots, tuple) and all(
+                isinstance(i, int) and not isinstance(i, bool) and i >= 0
+                for i in self.failing_robots)):  # fmt: skip
+            raise ValueError(
+                f"`failing_robots` must be a tuple of robot indices >= 0, got "
+                f"{self.failing_robots!r}"
             )
         if self.leader_failure not in ("stop", "disappear"):
             raise ValueError(
@@ -843,6 +855,11 @@ def simulate(
         formation = Formation.from_world(worlds[0], formation)
     if not isinstance(formation, Formation):
         raise TypeError(f"`formation` must be an int or a Formation, got {formation!r}")
+    if any(i >= formation.n_robots for i in config.failing_robots):
+        raise ValueError(
+            f"`failing_robots` must index the formation's {formation.n_robots} robots, got "
+            f"{config.failing_robots}"
+        )
     for name, ctrl in (("leader", leader), ("follower", follower), ("supervisor", supervisor)):
         if name == "supervisor" and ctrl is None:
             continue
@@ -1069,7 +1086,11 @@ class _Simulation:
 
     def _fail_leaders(self, t):
         mode = self.cfg.leader_failure
-        who = (self.roles == Role.LEADER) & self.present & ~self.crashed
+        if self.cfg.failing_robots:
+            chosen = np.isin(np.arange(self.N), self.cfg.failing_robots)[None]
+        else:
+            chosen = self.roles == Role.LEADER
+        who = chosen & self.present & ~self.crashed
         for li, i in zip(*np.nonzero(who), strict=True):
             if mode == "stop":
                 self.stopped[li, i] = True

@@ -493,3 +493,36 @@ def test_no_robot_ever_overlaps_geometry_or_another_robot(name):
             gap = np.hypot(*(p[..., i, :] - p[..., j, :]).reshape(-1, 2).T) - 2 * R
             assert gap.min() >= -1e-9
     assert res.summary().collisions.sum() > 0  # the test exercised contacts
+
+
+# --- failures of chosen robots (errata M2) --------------------------------------------------
+
+
+def test_simulate_fails_the_chosen_robot_not_the_leader():
+    # A column of three: robot 1 (the middle) fails; the leader and robot 2 keep moving.
+    w = load_world("open")
+    res = simulate(w, leader=ConstantController(5.0, 0.0), follower=ConstantController(5.0, 0.0),
+                   seeds=[0], formation=Formation.column(2, a_d=60.0, phi_d=math.pi, b=10.0),
+                   start_poses=[[200, 200, 0], [130, 200, 0], [60, 200, 0]],
+                   config=SimConfig(t_max=2.0, leader_fails_at=1.0,
+                                    failing_robots=(1,)))  # fmt: skip
+    ev = res.events[res.events.kind == "leader-failure"]
+    assert ev.robot.tolist() == [1]
+    step = round(1.0 / 0.1)
+    assert_array_equal(res.poses[step:, 0, 1], np.broadcast_to(res.poses[step, 0, 1], (11, 3)))
+    assert (np.diff(res.poses[step:, 0, [0, 2], 0], axis=0) > 0).all()
+    assert res.summary().leader_failed.iloc[0]
+
+
+@pytest.mark.parametrize(
+    "bad", [(-1,), [1], (1.0,), (True,)], ids=["negative", "list", "float", "bool"]
+)
+def test_simconfig_rejects_bad_failing_robots(bad):
+    with pytest.raises(ValueError, match="`failing_robots`"):
+        SimConfig(failing_robots=bad)
+
+
+def test_simulate_rejects_failing_robots_outside_the_formation():
+    with pytest.raises(ValueError, match="`failing_robots`"):
+        simulate(load_world("open"), leader=ConstantController(), follower=ConstantController(),
+                 seeds=[0], config=SimConfig(failing_robots=(2,)))  # fmt: skip

@@ -110,5 +110,8 @@ class TakeOver:
             roles[runs, m] = Role.FOLLOWER
             leader_index[runs, m] = star
             count[runs] = np.where(followers_of_m, 0, count[runs])
+            # Handled: the re-attached siblings now follow the heir, not a lost robot (without
+            # this a later m would hand the lead on again and scatter the subtree).
+            lost[runs] &= ~followers_of_m
             count[runs, m] = 0
         return roles, leader_index, {**state, "count": count}
