@@ -1,10 +1,11 @@
 """Command-line interface: ``python -m formation``.
 
 ``python -m formation run --env ENV --leader KIND --follower KIND --out DIR`` runs a batch of
-seeded simulations of one scenario and writes ``DIR/summary.csv`` (one row per run) and, for
-a single run, ``DIR/trajectory.csv``. The same arguments give the same files, byte for byte.
-A bad argument exits with status 2 and a one-line message naming it; a finished command
-exits 0 whether or not the robots succeeded.
+seeded simulations of one scenario (``--formation SHAPE --followers N`` for more robots) and
+writes ``DIR/summary.csv`` (one row per run) and, for a single run, ``DIR/trajectory.csv``.
+The same arguments give the same files, byte for byte. A bad argument exits with status 2
+and a one-line message naming it; a finished command exits 0 whether or not the robots
+succeeded.
 """
 
 import argparse
@@ -17,6 +18,7 @@ from pathlib import Path
 from formation import __version__
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.fuzzy import RULE_READINGS
+from formation.shapes import SHAPES
 
 __all__ = ["build_parser", "main"]
 
@@ -45,6 +47,16 @@ def _seed(text):
         raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}") from None
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
+    return value
+
+
+def _count(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
     return value
 
 
@@ -126,6 +138,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--t-max", type=_positive, default=300.0, metavar="SECONDS",
                      help="time limit of a run (default 300)")  # fmt: skip
+    run.add_argument("--formation", choices=SHAPES, default="column", metavar="SHAPE",
+                     help=f"formation, one of {', '.join(SHAPES)} (default column)")  # fmt: skip
+    run.add_argument("--followers", type=_count, default=1, metavar="N",
+                     help="number of followers (default 1)")  # fmt: skip
     run.set_defaults(subparser=run)
     return parser
 
@@ -163,8 +179,12 @@ def _run(args, parser) -> int:
             actuator_noise=args.actuator_noise, leader_fails_at=args.leader_fails_at,
             leader_failure=args.leader_failure, rules=args.rules,
             takeover=not args.no_takeover, record=args.runs == 1,
+            shape=args.formation, n_followers=args.followers,
         )  # fmt: skip
     except ValueError as err:  # a malformed environment file, or a bad combination
+        if "`start_poses`" in str(err):  # the formation does not fit the world at its start
+            parser.error(f"argument --followers: the {args.formation} of {args.followers} "
+                         f"does not fit {env!r}: {err}")  # fmt: skip
         parser.error(f"argument --env: {err}" if ".toml" in str(err) else str(err))
     out = args.out
     try:

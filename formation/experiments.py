@@ -20,6 +20,7 @@ import pandas as pd
 from formation._data import data_path
 from formation.controllers import ControllerSet, make_controllers
 from formation.metrics import RAD_S_TO_RPM, robot_summary
+from formation.shapes import formation_shape
 from formation.sim import Formation, SimConfig, SimResult, simulate
 from formation.world import World, load_world
 
@@ -56,6 +57,8 @@ class Scenario:
         The controllers that ran.
     result : formation.sim.SimResult
         Everything the simulator recorded.
+    formation : formation.sim.Formation, optional
+        Who followed whom; None for the world's column (:meth:`Formation.from_world`).
     """
 
     world: World
@@ -63,6 +66,7 @@ class Scenario:
     follower: str
     controllers: ControllerSet
     result: SimResult
+    formation: Formation | None = None
 
     def summary(self) -> pd.DataFrame:
         """Return one row per run, with the columns of :data:`SUMMARY_COLUMNS`.
@@ -91,7 +95,10 @@ class Scenario:
         ``leader``, ``follower`` and ``seed``. Needs the trajectories (``record=True``).
         """
         res = self.result
-        table = robot_summary(res, Formation.from_world(self.world, res.poses.shape[2] - 1))
+        formation = self.formation
+        if formation is None:
+            formation = Formation.from_world(self.world, res.poses.shape[2] - 1)
+        table = robot_summary(res, formation)
         front = {"env": self.world.name, "leader": self.leader, "follower": self.follower,
                  "seed": res.seeds[table["run"].to_numpy()]}  # fmt: skip
         for i, (name, value) in enumerate(front.items()):
@@ -142,7 +149,7 @@ def _world(env) -> World:
 def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise=0.0,
                  actuator_noise=0.0, leader_fails_at=None, leader_failure="stop",
                  rules="corrected", fou_scale=1.0, takeover=True, n_followers=1,
-                 record=True) -> Scenario:  # fmt: skip
+                 shape="column", record=True) -> Scenario:  # fmt: skip
     """Run one scenario for every seed, as one batch.
 
     Parameters
@@ -173,7 +180,11 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     takeover : bool
         Whether followers take over from a failed leader (:class:`formation.controllers.TakeOver`).
     n_followers : int
-        Followers in a column behind the leader.
+        Followers, >= 0.
+    shape : {"column", "line", "v", "wedge"}
+        Their formation (:func:`formation.shapes.formation_shape`), at a spacing of the
+        world's ``a_d + b`` between neighbours (70 px: the column's, errata M1). ``"column"``
+        is :meth:`formation.sim.Formation.from_world`.
     record : bool
         Keep the trajectories.
 
@@ -189,6 +200,7 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     [['open', True, 0]]
     """
     world = _world(env)
+    formation = _formation(world, shape, n_followers)
     config = _config(config, sensor_noise=sensor_noise, actuator_noise=actuator_noise,
                      leader_fails_at=leader_fails_at, leader_failure=leader_failure)  # fmt: skip
     controllers = make_controllers(
@@ -202,9 +214,20 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     )
     result = simulate(world, leader=controllers.leader, follower=controllers.follower,
                       supervisor=controllers.supervisor, seeds=list(seeds), config=config,
-                      formation=n_followers, record=record)  # fmt: skip
+                      formation=formation, record=record)  # fmt: skip
     return Scenario(world=world, leader=leader, follower=follower, controllers=controllers,
-                    result=result)  # fmt: skip
+                    result=result, formation=formation)  # fmt: skip
+
+
+def _formation(world, shape, n_followers) -> Formation:
+    """The scenario's formation: the world's column, or a shape at the column's spacing."""
+    if not (isinstance(n_followers, int) and not isinstance(n_followers, bool)
+            and n_followers >= 0):  # fmt: skip
+        raise ValueError(f"`n_followers` must be a non-negative integer, got {n_followers!r}")
+    if shape == "column":
+        return Formation.from_world(world, n_followers)
+    d = world.formation
+    return formation_shape(shape, n_followers, spacing=d.a_d + d.b, b=d.b)
 
 
 def _config(config, *, sensor_noise, actuator_noise, leader_fails_at, leader_failure):

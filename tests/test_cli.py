@@ -129,3 +129,31 @@ def test_environment_file_path_runs(tmp_path, repo_root):
     result = _run(tmp_path / "o", env=str(path))
     assert result.returncode == 0, result.stderr
     assert pd.read_csv(tmp_path / "o" / "summary.csv").env.iloc[0] == "square"
+
+
+def test_run_formation_of_several_followers(tmp_path, repo_root):
+    field = str(repo_root / "data" / "many" / "field-open.toml")
+    result = _cli("run", "--env", field, "--leader", "it2", "--follower", "it2", "--out",
+                  str(tmp_path / "o"), "--t-max", "5", "--formation", "wedge", "--followers",
+                  "4")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    traj = pd.read_csv(tmp_path / "o" / "trajectory.csv")
+    assert traj.robot.nunique() == 5 and (traj.role == "leader").sum() == traj.t.nunique()
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["--formation", "diamond"], "--formation"),
+        (["--followers", "-2"], "--followers"),
+        (["--followers", "many"], "--followers"),
+        (["--formation", "line", "--followers", "8"], "--followers"),  # does not fit "open"
+    ],
+    ids=["shape", "negative", "word", "too-wide"],
+)
+def test_bad_formation_exits_two_with_one_line_naming_it(tmp_path, args, named):
+    result = _run(tmp_path / "o", *args)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and named in lines[0], result.stderr
+    assert not (tmp_path / "o").exists()

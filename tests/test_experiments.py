@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from formation.experiments import ROLE_COLUMNS, paper_claims, run_batch, run_scenario, run_table
-from formation.sim import SimConfig
+from formation.sim import Formation, SimConfig
 from formation.world import load_world
 
 SHORT = SimConfig(t_max=15.0)
@@ -66,3 +66,35 @@ def test_paper_claims_are_the_papers_numbers():
     claims = paper_claims()["value"]
     assert claims[["peak_abs_omega_it2", "peak_abs_omega_pid"]].tolist() == [23.0, 30.0]
     assert claims[["data_per_cycle_it2", "data_per_cycle_pid"]].tolist() == [106.0, 61.0]
+
+
+@pytest.mark.parametrize("shape", ["line", "v", "wedge"])
+def test_run_scenario_shape_builds_the_formation_at_the_column_spacing(shape):
+    # The shape's spots are 70 px apart (the world's a_d + b), as the column's are.
+    from formation.shapes import field_world, formation_shape
+
+    w = field_world("field-open")
+    sc = run_scenario(w, leader="it2", follower="it2", shape=shape, n_followers=4,
+                      config=SimConfig(t_max=1.0))  # fmt: skip
+    assert sc.formation == formation_shape(shape, 4, spacing=70.0, b=10.0)
+    assert sc.result.poses.shape[2] == 5
+    assert len(sc.robot_summary()) == 5
+
+
+def test_run_scenario_column_is_the_world_column():
+    from formation.shapes import field_world
+
+    w = field_world("field-open")
+    sc = run_scenario(w, leader="it2", follower="it2", n_followers=3,
+                      config=SimConfig(t_max=1.0))  # fmt: skip
+    assert sc.formation == Formation.from_world(w, 3)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"shape": "ring"}, "`shape`"), ({"n_followers": -1}, "`n_followers`")],
+    ids=["shape", "n"],
+)
+def test_run_scenario_rejects_bad_shapes(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        run_scenario("open", leader="it2", follower="it2", **kwargs)
