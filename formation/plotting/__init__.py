@@ -4,6 +4,7 @@ One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported 
 function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
+from formation.plotting.animation import animate_run, animation_html, frame_samples
 from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
@@ -18,12 +19,15 @@ from formation.plotting.world import (
 
 __all__: list[str] = [
     "EVENT_MARKERS",
+    "animate_run",
+    "animation_html",
     "draw_grid",
     "draw_robot",
     "draw_robots",
     "draw_sensor_rays",
     "draw_trajectories",
     "draw_world",
+    "frame_samples",
     "plot_control_surface",
     "plot_firing_boxes",
     "plot_formation_geometry",
