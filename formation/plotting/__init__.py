@@ -5,6 +5,7 @@ function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
 from formation.plotting.animation import animate_run, animation_html, frame_samples
+from formation.plotting.formations import plot_formation
 from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
@@ -30,6 +31,7 @@ __all__: list[str] = [
     "frame_samples",
     "plot_control_surface",
     "plot_firing_boxes",
+    "plot_formation",
     "plot_formation_geometry",
     "plot_fuzzy_variable",
     "plot_loop_bode",
