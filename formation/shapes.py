@@ -29,12 +29,15 @@ References
 """
 
 import math
+from dataclasses import replace
 
 import numpy as np
+import pandas as pd
 
 from formation import constants
 from formation._data import data_path
-from formation.sim import Formation
+from formation.controllers import make_controllers
+from formation.sim import Formation, SimConfig, simulate
 from formation.world import World, load_world
 
 __all__ = [
@@ -43,6 +46,7 @@ __all__ = [
     "V_HALF_ANGLE_RAD",
     "field_world",
     "formation_shape",
+    "run_shapes",
     "shape_layout",
 ]
 
@@ -230,3 +234,74 @@ def field_world(name="field-open") -> World:
     if name not in FIELD_WORLDS:
         raise ValueError(f"`name` must be one of {', '.join(FIELD_WORLDS)}, got {name!r}")
     return load_world(data_path("many", f"{name}.toml"))
+
+
+def run_shapes(worlds, *, leader, follower, shapes=SHAPES, n_followers=(4, 8), seeds=(0,),
+               config=None, sensor_noise=0.0, actuator_noise=0.0) -> pd.DataFrame:  # fmt: skip
+    """Run every shape and size in every world for every seed: one batch per shape and size.
+
+    Parameters
+    ----------
+    worlds : sequence of World
+        Worlds of one size, sharing their ``[formation]`` settings (``b`` and the spacing
+        ``a_d + b``, as in :func:`formation.experiments.run_scenario`).
+    leader, follower : str
+        Controller kinds (:func:`formation.controllers.make_controllers`).
+    shapes : sequence of str
+        Shapes from :data:`SHAPES`.
+    n_followers : sequence of int
+        Formation sizes.
+    seeds : sequence of int
+        One run per seed in each world.
+    config : SimConfig, optional
+        Simulation settings; the noise arguments override its sensor noise and actuator noise.
+    sensor_noise : float
+        Standard deviation of the range readings' Gaussian noise, px (>= 0).
+    actuator_noise : float
+        Relative standard deviation of the actuators' noise (>= 0).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per shape, size, world and seed: ``shape``, ``n_followers`` and the columns
+        of :meth:`formation.sim.SimResult.summary` (``world`` names the world). Each run is
+        the same, bit for bit, as it would be alone (each run draws from its own seed).
+
+    Raises
+    ------
+    ValueError
+        On empty ``worlds`` or ``seeds``, worlds whose formation settings differ, or a shape
+        that does not fit a world at its start.
+
+    Examples
+    --------
+    >>> t = run_shapes([field_world()], leader="it2", follower="it2", shapes=["v"],
+    ...                n_followers=[2], config=SimConfig(t_max=1.0))
+    >>> t[["shape", "n_followers", "world", "outcome"]].values.tolist()
+    [['v', 2, 'field-open', 'timeout']]
+    """
+    worlds, seeds = list(worlds), [int(x) for x in seeds]
+    if not worlds or not seeds:
+        raise ValueError(f"`worlds` and `seeds` must not be empty, got {len(worlds)} and {seeds}")
+    d = worlds[0].formation
+    if any(w.formation != d for w in worlds):
+        raise ValueError(f"`worlds` must share their formation settings, got "
+                         f"{sorted({str(w.formation) for w in worlds})}")  # fmt: skip
+    config = SimConfig() if config is None else config
+    config = replace(config, sensor=replace(config.sensor, noise_sigma=float(sensor_noise)),
+                     actuator_noise=float(actuator_noise))  # fmt: skip
+    cs = make_controllers(leader, follower, config=config, b=d.b)
+    runs = [(w, x) for w in worlds for x in seeds]
+    tables = []
+    for shape in shapes:
+        for n in n_followers:
+            f = (Formation.from_world(worlds[0], n) if shape == "column"
+                 else formation_shape(shape, n, spacing=d.a_d + d.b, b=d.b))  # fmt: skip
+            res = simulate([w for w, _ in runs], leader=cs.leader, follower=cs.follower,
+                           supervisor=cs.supervisor, seeds=[x for _, x in runs], config=config,
+                           formation=f, record=False)  # fmt: skip
+            table = res.summary()
+            table.insert(0, "n_followers", n)
+            table.insert(0, "shape", shape)
+            tables.append(table)
+    return pd.concat(tables, ignore_index=True)

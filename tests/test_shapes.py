@@ -228,3 +228,38 @@ def test_takeover_in_a_fuzzy_formation_finishes_and_counts_collisions(shape, fai
     assert final[heir] == f.leader_index[failed]
     assert all(final[c] == heir for c in children if c != heir)
     assert s.robot_collisions == (ev.kind == "robot-collision").sum()
+
+
+def test_run_shapes_runs_are_the_same_as_run_scenario():
+    # Batching shapes' runs across worlds and seeds changes nothing: each run draws from its
+    # own seed (compare with the one-world, one-seed scenario).
+    from formation.experiments import run_scenario
+    from formation.shapes import run_shapes
+
+    worlds = [field_world("field-open"), field_world("field-obstacles")]
+    cfg = SimConfig(t_max=6.0)
+    noise = {"sensor_noise": 2.0, "actuator_noise": 0.05}
+    table = run_shapes(worlds, leader="it2", follower="it2", shapes=["wedge", "column"],
+                       n_followers=[2], seeds=[1, 2], config=cfg, **noise)  # fmt: skip
+    assert len(table) == 8
+    for row in table.itertuples():
+        w = worlds[0] if row.world == "field-open" else worlds[1]
+        sc = run_scenario(w, leader="it2", follower="it2", shape=row.shape, n_followers=2,
+                          seeds=[row.seed], config=cfg, record=False, **noise)  # fmt: skip
+        alone = sc.result.summary().iloc[0]
+        for col in ("steps", "collisions", "min_clearance_px", "formation_rmse_px",
+                    "omega_rate_rms_rad_s2"):  # fmt: skip
+            assert getattr(row, col) == alone[col], (row.shape, row.world, row.seed, col)
+
+
+def test_run_shapes_rejects_mixed_formations():
+    from dataclasses import replace
+
+    from formation.shapes import run_shapes
+
+    w = field_world("field-open")
+    wider = replace(w, formation=replace(w.formation, a_d=80.0))
+    with pytest.raises(ValueError, match="`worlds`"):
+        run_shapes([w, wider], leader="it2", follower="it2")
+    with pytest.raises(ValueError, match="`seeds`"):
+        run_shapes([w], leader="it2", follower="it2", seeds=[])
