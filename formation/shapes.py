@@ -46,6 +46,7 @@ __all__ = [
     "V_HALF_ANGLE_RAD",
     "field_world",
     "formation_shape",
+    "link_changes",
     "run_shapes",
     "shape_layout",
 ]
@@ -305,3 +306,49 @@ def run_shapes(worlds, *, leader, follower, shapes=SHAPES, n_followers=(4, 8), s
             table.insert(0, "shape", shape)
             tables.append(table)
     return pd.concat(tables, ignore_index=True)
+
+
+def link_changes(result) -> pd.DataFrame:
+    """List every change of who follows whom in a recorded simulation.
+
+    A take-over at the top changes roles (``"role-change"`` events); one in the middle of a
+    chain or a tree changes only links, which this table shows.
+
+    Parameters
+    ----------
+    result : formation.sim.SimResult
+        A simulation run with ``record=True``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run, robot and sample at which its leader changed: ``run``, ``t`` (s),
+        ``robot``, ``old_leader``, ``new_leader`` (-1: none, i.e. it leads), sorted by run
+        and time.
+
+    Raises
+    ------
+    ValueError
+        If the simulation ran with ``record=False``.
+
+    Examples
+    --------
+    >>> from formation.sim import ConstantController
+    >>> from formation.controllers import TakeOver
+    >>> f = formation_shape("column", 2, spacing=70.0, b=10.0)
+    >>> res = simulate(field_world(), leader=ConstantController(5.0), seeds=[0],
+    ...                follower=ConstantController(5.0), formation=f,
+    ...                supervisor=TakeOver(dt=0.1, detect_after_s=1.0),
+    ...                config=SimConfig(t_max=3.0, leader_fails_at=0.5, failing_robots=(1,)))
+    >>> link_changes(res)[["robot", "old_leader", "new_leader"]].values.tolist()
+    [[1, 0, 2], [2, 1, 0]]
+    """
+    if result.leader_index.size == 0:
+        raise ValueError("`result` was run with record=False: it holds no links")
+    li = result.leader_index
+    k, r, i = np.nonzero(li[1:] != li[:-1])
+    order = np.lexsort((i, k, r))
+    k, r, i = k[order] + 1, r[order], i[order]
+    return pd.DataFrame({"run": r, "t": k * result.dt, "robot": i,
+                         "old_leader": li[k - 1, r, i].astype(int),
+                         "new_leader": li[k, r, i].astype(int)})  # fmt: skip

@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 
 from formation import constants
 from formation.controllers import TakeOver, make_controllers
-from formation.shapes import SHAPES, field_world, formation_shape, shape_layout
+from formation.shapes import SHAPES, field_world, formation_shape, link_changes, shape_layout
 from formation.sim import ConstantController, Role, SimConfig, simulate
 
 S = 70.0  # spacing, px
@@ -200,6 +200,12 @@ def test_takeover_replaces_a_failed_robot_at_any_level(shape, n, failed):
     assert res.roles[-1, 0].tolist() == roles.tolist()
     ev = res.events
     assert ev[ev.kind == "leader-failure"].robot.tolist() == [failed]
+    # The links changed once, together, about detect_after_s after the failure.
+    changes = link_changes(res)
+    moved = {(int(c), int(heir)) for c in children if c != heir}
+    moved |= {(int(heir), int(parent[failed])), (failed, int(heir))}
+    assert set(zip(changes.robot, changes.new_leader, strict=True)) == moved
+    assert changes.t.nunique() == 1 and 1.25 <= changes.t.iloc[0] <= 1.75
 
 
 @pytest.mark.parametrize(
