@@ -200,12 +200,13 @@ def test_takeover_replaces_a_failed_robot_at_any_level(shape, n, failed):
     assert res.roles[-1, 0].tolist() == roles.tolist()
     ev = res.events
     assert ev[ev.kind == "leader-failure"].robot.tolist() == [failed]
-    # The links changed once, together, about detect_after_s after the failure.
+    # The links changed once, together, after the failure and no later than detect_after_s
+    # (plus a period) after it; earlier when the slow leader's last moves were within still_px.
     changes = link_changes(res)
     moved = {(int(c), int(heir)) for c in children if c != heir}
     moved |= {(int(heir), int(parent[failed])), (failed, int(heir))}
     assert set(zip(changes.robot, changes.new_leader, strict=True)) == moved
-    assert changes.t.nunique() == 1 and 1.25 <= changes.t.iloc[0] <= 1.75
+    assert changes.t.nunique() == 1 and 0.5 < changes.t.iloc[0] <= 1.6 + 1e-9
 
 
 @pytest.mark.parametrize(
