@@ -270,3 +270,25 @@ def test_run_shapes_rejects_mixed_formations():
         run_shapes([w, wider], leader="it2", follower="it2")
     with pytest.raises(ValueError, match="`seeds`"):
         run_shapes([w], leader="it2", follower="it2", seeds=[])
+
+
+@pytest.mark.parametrize(
+    ("bearing_deg", "seen"),
+    [(0, True), (40, True), (-40, True), (90, False), (-90, False)],
+    ids=["ahead", "left-front", "right-front", "left-beside", "right-beside"],
+)
+def test_robots_see_each_other_only_inside_the_beams(bearing_deg, seen):
+    # Errata M5: another robot is an obstacle in the range readings, but the three 30-degree
+    # beams at -30, 0, 30 degrees cover only 45 degrees either side: a neighbour abreast
+    # (as in a line, at the formation's 70 px spacing) is in no beam.
+    from formation.sensors import read_ranges
+
+    w = field_world("field-open")
+    me = np.array([500.0, 350.0, 0.3])
+    a = me[2] + math.radians(bearing_deg)
+    other = [me[0] + S * math.cos(a), me[1] + S * math.sin(a), me[2]]
+    alone = read_ranges(w, [me])[0]
+    both = read_ranges(w, [me, other])[0]
+    assert (both.min() < alone.min() - 100) == seen
+    if seen:  # the nearest reading is the rim-to-rim gap along some ray, at least 35 px
+        assert S - 2 * constants.ROBOT_RADIUS_PX - 1e-6 <= both.min() < S
