@@ -4,6 +4,8 @@ One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported 
 function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
+from formation.plotting.animation import animate_run, animation_html, frame_samples
+from formation.plotting.formations import plot_formation
 from formation.plotting.fuzzy import (
     block_diagram_stages,
     plot_block_diagram,
@@ -24,6 +26,8 @@ from formation.plotting.world import (
 
 __all__: list[str] = [
     "EVENT_MARKERS",
+    "animate_run",
+    "animation_html",
     "block_diagram_stages",
     "draw_grid",
     "draw_robot",
@@ -31,9 +35,11 @@ __all__: list[str] = [
     "draw_sensor_rays",
     "draw_trajectories",
     "draw_world",
+    "frame_samples",
     "plot_block_diagram",
     "plot_control_surface",
     "plot_firing_boxes",
+    "plot_formation",
     "plot_formation_geometry",
     "plot_fuzzy_variable",
     "plot_loop_bode",
