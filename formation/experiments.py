@@ -41,13 +41,16 @@ class Scenario:
     Attributes
     ----------
     world : World
-        The world.
+        The world of the first run (of every run unless ``worlds`` says otherwise).
     leader, follower : str
         The controller kinds.
     controllers : ControllerSet
         The controllers that ran.
     result : formation.sim.SimResult
         Everything the simulator recorded.
+    worlds : tuple of World
+        One world per run when the runs had different worlds; empty when every run had
+        ``world``.
     """
 
     world: World
@@ -55,19 +58,23 @@ class Scenario:
     follower: str
     controllers: ControllerSet
     result: SimResult
+    worlds: tuple = ()
+
+    def run_world(self, run=0) -> World:
+        """Return the world of one run."""
+        return self.worlds[run] if self.worlds else self.world
 
     def summary(self) -> pd.DataFrame:
         """Return one row per run, with the columns of :data:`SUMMARY_COLUMNS`.
 
         Besides the simulator's columns (:meth:`formation.sim.SimResult.summary`):
-        ``env``, ``leader``, ``follower``; ``data_total``, our reading of Table 2's undefined
-        "Data (total)": the number of control cycles until the run ended (errata T1);
-        ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``, the turn-rate statistics in
-        revolutions per minute as the paper's Figs 10-11 give them.
+        ``env`` (each run's world), ``leader``, ``follower``; ``data_total``, our reading of
+        Table 2's undefined "Data (total)": the number of control cycles until the run ended
+        (errata T1); ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``, the turn-rate
+        statistics in revolutions per minute as the paper's Figs 10-11 give them.
         """
         s = self.result.summary()
         out = s.rename(columns={"world": "env"}).assign(
-            env=self.world.name,
             leader=self.leader,
             follower=self.follower,
             data_total=s["steps"],
@@ -107,9 +114,10 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
 
     Parameters
     ----------
-    env : str, path or World
+    env : str, path, World or sequence of them
         A world name (``formation.world.world_names()``), a path to a ``.toml`` file, or a
-        World.
+        World; or one of those per seed (worlds of the same size and formation), so that
+        several worlds run as one batch.
     leader : {"it2", "t1-8", "t1-27", "pid"}
         The leader's controller.
     follower : {"it2", "t1-8", "t1-27", "pid", "desai"}
@@ -142,13 +150,31 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     Scenario
         The world, the controllers and the simulation.
 
+    Raises
+    ------
+    ValueError
+        If a sequence of worlds does not hold one world per seed.
+
     Examples
     --------
     >>> sc = run_scenario("open", leader="it2", follower="it2", seeds=[0])
     >>> sc.summary()[["env", "success", "collisions"]].values.tolist()
     [['open', True, 0]]
+    >>> sc = run_scenario(["open", "open"], leader="it2", follower="it2", seeds=[0, 1],
+    ...                   config=SimConfig(t_max=1.0), record=False)
+    >>> sc.summary()["env"].tolist()
+    ['open', 'open']
     """
-    world = _world(env)
+    seeds = list(seeds)
+    several = not isinstance(env, str | Path | World)
+    loaded = {}  # a name given twice is one World: the simulator sets each world up once
+    worlds = tuple(e if isinstance(e, World) else loaded.setdefault(str(e), _world(e))
+                   for e in env) if several else ()  # fmt: skip
+    if several and len(worlds) != len(seeds):
+        raise ValueError(
+            f"`env` must hold one world per seed ({len(seeds)}), got {len(worlds)} worlds"
+        )
+    world = worlds[0] if several else _world(env)
     config = SimConfig() if config is None else config
     overrides = {}
     if sensor_noise:
@@ -167,8 +193,9 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
         fou_scale=fou_scale,
         rules=rules,
     )
-    result = simulate(world, leader=controllers.leader, follower=controllers.follower,
-                      supervisor=controllers.supervisor, seeds=list(seeds), config=config,
-                      formation=n_followers, record=record)  # fmt: skip
+    result = simulate(list(worlds) if several else world, leader=controllers.leader,
+                      follower=controllers.follower, supervisor=controllers.supervisor,
+                      seeds=seeds, config=config, formation=n_followers,
+                      record=record)  # fmt: skip
     return Scenario(world=world, leader=leader, follower=follower, controllers=controllers,
-                    result=result)  # fmt: skip
+                    result=result, worlds=worlds)  # fmt: skip

@@ -1,0 +1,470 @@
+"""Metrics on finished runs: leader-failure outcomes (Section 4.3 of [1]_) and Table 2.
+
+Everything here works on the tidy tables the simulator and :mod:`formation.experiments`
+produce: a summary (one row per run, :data:`formation.experiments.SUMMARY_COLUMNS`) and an
+events table (:attr:`formation.sim.SimResult.events`). Robot 0 starts as the leader and the
+others as followers (the simulator's convention).
+
+- Leader failure: :func:`failure_outcomes` sorts each run into the paper's cases (Fig. 14:
+  the follower completes the task, leader and follower collide, the follower crashes, or it
+  wanders until the run ends) and :func:`failure_recovery` counts them per group.
+- Table 2: :func:`load_paper_table2` reads the paper's table, :func:`data_rates` shows what
+  its "Data (total)" per second would be, :func:`table2_runs` reduces our runs to the table's
+  two quantities, :func:`table2_ours` averages them and :func:`table2_comparison` puts ours
+  beside the paper's, cell by cell (errata T1-T3).
+
+References
+----------
+.. [1] B. Tutuko, S. Nurmaini, Saparudin, G. F. Fitriana, "Enhancement of Non-Holonomic
+   Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
+"""
+
+import numpy as np
+import pandas as pd
+
+from formation._data import data_path
+
+__all__ = [
+    "FAILURE_OUTCOMES",
+    "data_rates",
+    "failure_outcomes",
+    "failure_recovery",
+    "first_collision_time",
+    "load_paper_table2",
+    "table2_comparison",
+    "table2_ours",
+    "table2_runs",
+]
+
+#: The cases of a run after a leader failure, in the order :func:`failure_recovery` reports.
+FAILURE_OUTCOMES = ("completed", "robots collided", "follower crashed", "wandered")
+
+_COLLISION_KINDS = ("crash", "robot-collision")
+_RUN_END_KINDS = ("success", "timeout", "stalled", "collision-end")
+
+
+def _require(table, name, columns):
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise ValueError(f"`{name}` must have the columns {missing}, got {list(table.columns)}")
+
+
+def first_collision_time(events, n_runs):
+    """Return each run's first collision time (a robot hitting the world or a robot), s.
+
+    Parameters
+    ----------
+    events : pandas.DataFrame
+        Columns ``run``, ``t``, ``kind`` (:attr:`formation.sim.SimResult.events`).
+    n_runs : int
+        Number of runs, >= 1 (runs without an event still get a value).
+
+    Returns
+    -------
+    (n_runs,) ndarray of float
+        The earliest ``t`` of a ``"crash"`` or ``"robot-collision"`` event per run, NaN for a
+        run without one.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing or ``n_runs`` is not a positive integer.
+
+    Examples
+    --------
+    >>> ev = pd.DataFrame({"run": [0, 0, 1], "t": [5.0, 2.5, 7.0],
+    ...                    "kind": ["crash", "robot-collision", "timeout"]})
+    >>> first_collision_time(ev, 3).tolist()
+    [2.5, nan, nan]
+    """
+    _require(events, "events", ("run", "t", "kind"))
+    if not (isinstance(n_runs, int | np.integer) and n_runs >= 1):
+        raise ValueError(f"`n_runs` must be a positive integer, got {n_runs!r}")
+    out = np.full(int(n_runs), np.nan)
+    hits = events[events["kind"].isin(_COLLISION_KINDS)]
+    first = hits.groupby("run")["t"].min()
+    out[first.index.to_numpy(dtype=int)] = first.to_numpy(dtype=float)
+    return out
+
+
+def failure_outcomes(summary, events):
+    """Sort each run into what happened after its leader failed (the cases of Fig. 14).
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run, in run order, with ``run``, ``success`` and ``leader_failed``
+        (:meth:`formation.experiments.Scenario.summary`).
+    events : pandas.DataFrame
+        The same runs' events, columns ``run``, ``robot``, ``kind``.
+
+    Returns
+    -------
+    pandas.Series of str
+        Indexed like ``summary``. For a run whose leader failed (a scheduled failure or a
+        leader crash), the first that applies of:
+
+        - ``"completed"``: the run succeeded, so a follower that took over reached the target
+          (Fig. 14(d));
+        - ``"robots collided"``: two robots collided (Fig. 14(b));
+        - ``"follower crashed"``: a robot that started as a follower hit the world;
+        - ``"wandered"``: none of these; the follower drove on until the run timed out or
+          stalled (Fig. 14(a), (c): "unstable", "moves in a new direction").
+
+        ``"no failure"`` for a run whose leader never failed.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing.
+
+    Examples
+    --------
+    >>> s = pd.DataFrame({"run": [0, 1, 2], "success": [True, False, False],
+    ...                   "leader_failed": [True, True, False]})
+    >>> ev = pd.DataFrame({"run": [1, 1], "robot": [0, 1],
+    ...                    "kind": ["robot-collision", "robot-collision"]})
+    >>> failure_outcomes(s, ev).tolist()
+    ['completed', 'robots collided', 'no failure']
+    """
+    _require(summary, "summary", ("run", "success", "leader_failed"))
+    _require(events, "events", ("run", "robot", "kind"))
+    runs = summary["run"].to_numpy()
+    collided = np.isin(runs, events.loc[events["kind"] == "robot-collision", "run"])
+    follower_hit = (events["kind"] == "crash") & (events["robot"] >= 1)
+    crashed = np.isin(runs, events.loc[follower_hit, "run"])
+    success = summary["success"].to_numpy(dtype=bool)
+    failed = summary["leader_failed"].to_numpy(dtype=bool)
+    label = np.select(
+        [~failed, success, collided, crashed],
+        ["no failure", "completed", "robots collided", "follower crashed"],
+        default="wandered",
+    )
+    return pd.Series(label, index=summary.index, name="after_failure")
+
+
+def failure_recovery(summary, events, *, by=("env", "leader")):
+    """Count, per group, how runs ended after a leader failure.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run (see :func:`failure_outcomes`) with the ``by`` columns.
+    events : pandas.DataFrame
+        The same runs' events.
+    by : sequence of str
+        Columns to group by.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group: ``runs``; ``leader_failed``, runs whose leader failed;
+        ``took_over``, runs where a follower became the leader (``takeover_time_s`` not NaN);
+        one count per case of :data:`FAILURE_OUTCOMES`; and ``completed_share``, completed
+        over ``leader_failed`` (NaN when no leader failed): the share of runs in which the
+        follower completed the task after the leader failed.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing.
+
+    Examples
+    --------
+    >>> s = pd.DataFrame({"run": [0, 1], "env": ["open", "open"], "leader": ["it2", "it2"],
+    ...                   "success": [True, False], "leader_failed": [True, True],
+    ...                   "takeover_time_s": [22.0, float("nan")]})
+    >>> ev = pd.DataFrame({"run": [1], "robot": [1], "kind": ["crash"]})
+    >>> r = failure_recovery(s, ev)
+    >>> cols = ["runs", "leader_failed", "completed", "follower crashed", "completed_share"]
+    >>> r[cols].values.tolist()
+    [[2.0, 2.0, 1.0, 1.0, 0.5]]
+    """
+    by = list(by)
+    _require(summary, "summary", [*by, "takeover_time_s"])
+    outcome = failure_outcomes(summary, events)
+    table = summary[by].assign(
+        runs=1,
+        leader_failed=summary["leader_failed"].astype(int),
+        took_over=summary["takeover_time_s"].notna().astype(int),
+        **{case: (outcome == case).astype(int) for case in FAILURE_OUTCOMES},
+    )
+    out = table.groupby(by, sort=False).sum().reset_index()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = out["completed"] / out["leader_failed"].where(out["leader_failed"] > 0)
+    return out.assign(completed_share=share.astype(float))
+
+
+def load_paper_table2():
+    """Return the paper's Table 2 as printed (``data/paper/table2.csv``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``environment`` (our world's name), ``paper_label``, ``controller``
+        (``"t1"`` or ``"it2"``), ``data_total`` (the paper's undefined "Data (total)"),
+        ``time_s`` ("Time (sec)") and ``failed`` (True where the paper prints "Fail in").
+
+    Examples
+    --------
+    >>> t = load_paper_table2()
+    >>> t.loc[t["environment"] == "circle", ["controller", "data_total", "failed"]].values.tolist()
+    [['t1', 1169, True], ['it2', 486, False]]
+    """
+    return pd.read_csv(data_path("paper", "table2.csv"), comment="#")
+
+
+def data_rates(table):
+    """Return each row's "data" per second, the check that rules out a fixed logging period.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows with ``data_total`` and ``time_s`` (s, > 0), such as :func:`load_paper_table2`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table with ``data_per_s = data_total / time_s``.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing or a time is not positive.
+
+    Notes
+    -----
+    Data logged at a fixed period :math:`T` number :math:`t / T` after :math:`t` seconds,
+    so every row of such a table has the same rate :math:`1 / T`. The paper's rows range from
+    2.6 to 18.3 per second (errata T1).
+
+    Examples
+    --------
+    >>> r = data_rates(load_paper_table2())
+    >>> r["data_per_s"].round(2).tolist()[:2]
+    [18.29, 4.35]
+    """
+    _require(table, "table", ("data_total", "time_s"))
+    time = table["time_s"].to_numpy(dtype=float)
+    if not np.all(time > 0):
+        raise ValueError(f"`table` times must be positive, got {time.tolist()}")
+    return table.assign(data_per_s=table["data_total"].to_numpy(dtype=float) / time)
+
+
+def table2_runs(summary, events):
+    """Reduce each run to Table 2's quantities: "data (total)", time, and whether it failed.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run, in run order: ``run``, ``env``, ``leader``, ``seed``, ``success``,
+        ``collisions``, ``data_total``, ``time_to_target_s``, ``takeover_time_s``
+        (:meth:`formation.experiments.Scenario.summary`).
+    events : pandas.DataFrame
+        The same runs' events (columns ``run``, ``t``, ``kind``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run: ``environment``, ``controller`` (the leader's kind; in Table 2 both
+        robots run the same controller), ``seed``, ``data_total`` (control cycles until the
+        run ended, errata T1), ``failed``, ``time_s`` and ``fail_time_s``,
+        ``follower_finished``.
+
+    Notes
+    -----
+    A run *fails* unless its leader reached the target without any robot crashing (the
+    paper's "Fail in 63.9" rows are the controllers that "crash the wall", Section 4.1). For
+    a run that did not fail, ``time_s`` is its time to the target; for one that did,
+    ``fail_time_s`` and ``time_s`` are the time of its first collision, or of its end when it
+    timed out without one. ``follower_finished`` marks failed runs that a follower still
+    completed after taking over (errata T3).
+
+    Raises
+    ------
+    ValueError
+        If a column is missing.
+
+    Examples
+    --------
+    >>> s = pd.DataFrame({"run": [0, 1], "env": ["open"] * 2, "leader": ["it2"] * 2,
+    ...                   "seed": [0, 1], "success": [True, True], "collisions": [0, 1],
+    ...                   "data_total": [504, 700], "time_to_target_s": [50.4, 70.0],
+    ...                   "takeover_time_s": [float("nan"), 40.0]})
+    >>> ev = pd.DataFrame({"run": [1], "t": [38.1], "kind": ["crash"]})
+    >>> table2_runs(s, ev)[["failed", "time_s", "follower_finished"]].values.tolist()
+    [[False, 50.4, False], [True, 38.1, True]]
+    """
+    _require(summary, "summary", ("run", "env", "leader", "seed", "success", "collisions",
+                                  "data_total", "time_to_target_s",
+                                  "takeover_time_s"))  # fmt: skip
+    _require(events, "events", ("run", "t", "kind"))
+    runs = summary["run"].to_numpy(dtype=int)
+    n = int(runs.max()) + 1 if len(runs) else 1
+    hit = first_collision_time(events, n)[runs]
+    ends = events[events["kind"].isin(_RUN_END_KINDS)].groupby("run")["t"].max()
+    end = ends.reindex(runs).to_numpy(dtype=float)
+    success = summary["success"].to_numpy(dtype=bool)
+    failed = ~(success & (summary["collisions"].to_numpy() == 0))
+    fail_time = np.where(failed, np.where(np.isnan(hit), end, hit), np.nan)
+    time = np.where(failed, fail_time, summary["time_to_target_s"].to_numpy(dtype=float))
+    return pd.DataFrame({
+        "environment": summary["env"].to_numpy(), "controller": summary["leader"].to_numpy(),
+        "seed": summary["seed"].to_numpy(), "data_total": summary["data_total"].to_numpy(),
+        "failed": failed, "time_s": time, "fail_time_s": fail_time,
+        "follower_finished": failed & success & summary["takeover_time_s"].notna().to_numpy(),
+    })  # fmt: skip
+
+
+def table2_ours(runs):
+    """Average :func:`table2_runs` per environment and controller.
+
+    Parameters
+    ----------
+    runs : pandas.DataFrame
+        Rows of :func:`table2_runs`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (environment, controller), in order of first appearance: ``n`` runs,
+        ``data_total`` (mean), ``fail_share``, ``time_s`` (mean time to the target of the
+        runs that did not fail, NaN if all failed), ``fail_time_s`` (mean failure time of
+        those that failed, NaN if none did) and ``follower_finished`` (runs).
+
+    Raises
+    ------
+    ValueError
+        If a column is missing.
+
+    Examples
+    --------
+    >>> runs = pd.DataFrame({"environment": ["open"] * 2, "controller": ["it2"] * 2,
+    ...                      "data_total": [500, 700], "failed": [False, True],
+    ...                      "time_s": [50.0, 38.0], "fail_time_s": [np.nan, 38.0],
+    ...                      "follower_finished": [False, True]})
+    >>> row = table2_ours(runs).iloc[0]
+    >>> int(row["n"]), float(row["fail_share"]), float(row["time_s"]), float(row["fail_time_s"])
+    (2, 0.5, 50.0, 38.0)
+    """
+    _require(runs, "runs", ("environment", "controller", "data_total", "failed", "time_s",
+                            "fail_time_s", "follower_finished"))  # fmt: skip
+    failed = runs["failed"].astype(bool)
+    table = runs.assign(
+        n=1,
+        ok_time=runs["time_s"].where(~failed),
+        fail_share=failed.astype(float),
+        follower_finished=runs["follower_finished"].astype(int),
+    )
+    out = table.groupby(["environment", "controller"], sort=False).agg(
+        n=("n", "sum"), data_total=("data_total", "mean"), fail_share=("fail_share", "mean"),
+        time_s=("ok_time", "mean"), fail_time_s=("fail_time_s", "mean"),
+        follower_finished=("follower_finished", "sum"),
+    )  # fmt: skip
+    return out.reset_index()
+
+
+def _who_fails(t1_failed, it2_failed):
+    return {(True, True): "both", (True, False): "T1", (False, True): "IT2"}.get(
+        (bool(t1_failed), bool(it2_failed)), "none"
+    )
+
+
+def _lower(t1, it2, *, neither="neither"):
+    """Which of two values is lower ("T1", "IT2", "equal"); NaN counts as infinite."""
+    t1 = np.inf if np.isnan(t1) else t1
+    it2 = np.inf if np.isnan(it2) else it2
+    if np.isinf(t1) and np.isinf(it2):
+        return neither
+    return "equal" if t1 == it2 else ("T1" if t1 < it2 else "IT2")
+
+
+def _time_cell(failed, time_s, fail_time_s):
+    return f"fail in {fail_time_s:.1f}" if failed else f"{time_s:.1f}"
+
+
+def table2_comparison(paper, ours, *, t1="t1-8", majority=0.5):
+    """Put our Table 2 beside the paper's, with agree/differs per comparable cell.
+
+    Parameters
+    ----------
+    paper : pandas.DataFrame
+        The paper's table (:func:`load_paper_table2`).
+    ours : pandas.DataFrame
+        Our table (:func:`table2_ours`), with a row per environment for ``t1`` and ``"it2"``.
+    t1 : str
+        Which of our type-1 controllers stands for the paper's "T1FLC" (errata T2).
+    majority : float
+        A controller *fails* in our table when more than this share of its runs failed
+        (with one run: when it failed), in [0, 1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per environment of ``paper``, in its order, indexed by environment:
+
+        - ``data T1``, ``data IT2``: paper's, ours (mean), side by side;
+        - ``time T1``, ``time IT2``: "111.7" or "fail in 63.9", paper's and ours (ours: the
+          mean time to the target, or the mean failure time when the controller fails);
+        - ``fail share T1 ours``, ``fail share IT2 ours``;
+        - ``who fails`` ("T1", "IT2", "both", "none"), ``fewer data`` and ``faster``
+          ("T1", "IT2", "equal"; a failing controller never arrives, so "neither" when
+          both fail), each as ``<name> paper``, ``<name> ours`` and ``<name>`` = "agree" or
+          "differs".
+
+    Raises
+    ------
+    ValueError
+        If a column is missing, ``majority`` is out of range, or ``ours`` lacks a row the
+        paper has.
+
+    Examples
+    --------
+    >>> paper = load_paper_table2()
+    >>> paper = paper[paper["environment"] == "circle"]
+    >>> ours = pd.DataFrame({"environment": ["circle"] * 2, "controller": ["t1-8", "it2"],
+    ...                      "n": [1, 1], "data_total": [2093.0, 1983.0],
+    ...                      "fail_share": [0.0, 0.0], "time_s": [209.3, 198.3],
+    ...                      "fail_time_s": [np.nan, np.nan], "follower_finished": [0, 0]})
+    >>> row = table2_comparison(paper, ours).loc["circle"]
+    >>> row[["who fails paper", "who fails ours", "who fails", "faster"]].tolist()
+    ['T1', 'none', 'differs', 'agree']
+    """
+    _require(paper, "paper", ("environment", "controller", "data_total", "time_s", "failed"))
+    _require(ours, "ours", ("environment", "controller", "data_total", "fail_share", "time_s",
+                            "fail_time_s"))  # fmt: skip
+    if not (0.0 <= majority < 1.0):
+        raise ValueError(f"`majority` must be in [0, 1), got {majority!r}")
+    mine = ours.set_index(["environment", "controller"])
+    theirs = paper.set_index(["environment", "controller"])
+    rows = {}
+    for env in dict.fromkeys(paper["environment"]):
+        missing = [c for c in (t1, "it2") if (env, c) not in mine.index]
+        if missing:
+            raise ValueError(f"`ours` must have rows for {env!r} and {missing}, got none")
+        p1, p2 = theirs.loc[(env, "t1")], theirs.loc[(env, "it2")]
+        o1, o2 = mine.loc[(env, t1)], mine.loc[(env, "it2")]
+        f1, f2 = o1["fail_share"] > majority, o2["fail_share"] > majority
+        cells = {
+            "data T1 paper": int(p1["data_total"]), "data T1 ours": round(o1["data_total"]),
+            "data IT2 paper": int(p2["data_total"]), "data IT2 ours": round(o2["data_total"]),
+            "time T1 paper": _time_cell(p1["failed"], p1["time_s"], p1["time_s"]),
+            "time T1 ours": _time_cell(f1, o1["time_s"], o1["fail_time_s"]),
+            "time IT2 paper": _time_cell(p2["failed"], p2["time_s"], p2["time_s"]),
+            "time IT2 ours": _time_cell(f2, o2["time_s"], o2["fail_time_s"]),
+            "fail share T1 ours": float(o1["fail_share"]),
+            "fail share IT2 ours": float(o2["fail_share"]),
+            "who fails paper": _who_fails(p1["failed"], p2["failed"]),
+            "who fails ours": _who_fails(f1, f2),
+            "fewer data paper": _lower(float(p1["data_total"]), float(p2["data_total"])),
+            "fewer data ours": _lower(float(o1["data_total"]), float(o2["data_total"])),
+            "faster paper": _lower(np.nan if p1["failed"] else float(p1["time_s"]),
+                                   np.nan if p2["failed"] else float(p2["time_s"])),
+            "faster ours": _lower(np.nan if f1 else float(o1["time_s"]),
+                                  np.nan if f2 else float(o2["time_s"])),
+        }  # fmt: skip
+        for name in ("who fails", "fewer data", "faster"):
+            same = cells[f"{name} paper"] == cells[f"{name} ours"]
+            cells[name] = "agree" if same else "differs"
+        rows[env] = cells
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("environment")

@@ -1,0 +1,299 @@
+"""Tests of formation.metrics: leader-failure outcomes and the Table 2 comparison."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from numpy.testing import assert_allclose
+
+from formation import constants
+from formation.experiments import run_scenario
+from formation.metrics import (
+    FAILURE_OUTCOMES,
+    data_rates,
+    failure_outcomes,
+    failure_recovery,
+    first_collision_time,
+    load_paper_table2,
+    table2_comparison,
+    table2_ours,
+    table2_runs,
+)
+from formation.sim import ConstantController, SimConfig, simulate
+from formation.world import load_world
+
+# --------------------------------------------------------------------------------------------
+# Helpers: random event and summary tables, and slow row-by-row oracles
+# --------------------------------------------------------------------------------------------
+
+KINDS = ("crash", "robot-collision", "role-change", "leader-failure", "success", "timeout")
+
+
+def _random_events(rng, n_runs, n_events=40):
+    return pd.DataFrame({
+        "run": rng.integers(0, n_runs, n_events),
+        "t": rng.uniform(0.0, 100.0, n_events).round(1),
+        "robot": rng.integers(-1, 3, n_events),
+        "kind": rng.choice(KINDS, n_events),
+        "detail": "",
+    })  # fmt: skip
+
+
+def _random_summary(rng, n_runs):
+    took = rng.random(n_runs) < 0.5
+    return pd.DataFrame({
+        "run": np.arange(n_runs),
+        "env": rng.choice(["open", "circle"], n_runs),
+        "leader": rng.choice(["it2", "t1-8"], n_runs),
+        "success": rng.random(n_runs) < 0.5,
+        "leader_failed": rng.random(n_runs) < 0.7,
+        "takeover_time_s": np.where(took, rng.uniform(1, 50, n_runs), np.nan),
+    })  # fmt: skip
+
+
+def _oracle_outcome(row, events):
+    mine = [e for e in events.itertuples() if e.run == row.run]
+    if not row.leader_failed:
+        return "no failure"
+    if row.success:
+        return "completed"
+    if any(e.kind == "robot-collision" for e in mine):
+        return "robots collided"
+    if any(e.kind == "crash" and e.robot >= 1 for e in mine):
+        return "follower crashed"
+    return "wandered"
+
+
+# --------------------------------------------------------------------------------------------
+# first_collision_time
+# --------------------------------------------------------------------------------------------
+
+
+def test_first_collision_time_matches_a_row_by_row_search(rng):
+    events = _random_events(rng, n_runs=6)
+    got = first_collision_time(events, 6)
+    for r in range(6):
+        times = [e.t for e in events.itertuples()
+                 if e.run == r and e.kind in ("crash", "robot-collision")]  # fmt: skip
+        if times:
+            assert got[r] == min(times), f"run {r}"
+        else:
+            assert math.isnan(got[r]), f"run {r}"
+
+
+def test_first_collision_time_of_a_robot_driving_into_the_east_wall():
+    # Both robots drive straight east at 9 px/s with no acceleration limit. The leader's rim
+    # touches the wall x = 500 when its centre reaches 500 - 17.5, i.e. after
+    # (482.5 - 100) / 9 s; the follower then runs into the stopped leader later.
+    world = load_world("open")
+    res = simulate(world, leader=ConstantController(9.0, 0.0),
+                   follower=ConstantController(9.0, 0.0), seeds=[0],
+                   config=SimConfig(t_max=60.0, accel_max=1e6))  # fmt: skip
+    expected = (world.size[0] - constants.ROBOT_RADIUS_PX - world.start[0]) / 9.0
+    assert_allclose(first_collision_time(res.events, 1), [expected], atol=1e-6)
+
+
+def test_first_collision_time_rejects_bad_input():
+    with pytest.raises(ValueError, match="`events` must have the columns"):
+        first_collision_time(pd.DataFrame({"run": [0]}), 1)
+    with pytest.raises(ValueError, match="`n_runs` must be a positive integer, got 0"):
+        first_collision_time(pd.DataFrame({"run": [], "t": [], "kind": []}), 0)
+
+
+# --------------------------------------------------------------------------------------------
+# failure_outcomes and failure_recovery
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2], ids=lambda s: f"seed{s}")
+def test_failure_outcomes_match_a_row_by_row_oracle(seed):
+    rng = np.random.default_rng(seed)
+    summary, events = _random_summary(rng, 12), _random_events(rng, 12)
+    got = failure_outcomes(summary, events).tolist()
+    assert got == [_oracle_outcome(row, events) for row in summary.itertuples()]
+
+
+def test_failure_recovery_counts_match_a_plain_loop(rng):
+    summary, events = _random_summary(rng, 30), _random_events(rng, 30, n_events=80)
+    table = failure_recovery(summary, events).set_index(["env", "leader"])
+    for (env, leader), row in table.iterrows():
+        rows = [r for r in summary.itertuples() if r.env == env and r.leader == leader]
+        cases = [_oracle_outcome(r, events) for r in rows]
+        failed = sum(r.leader_failed for r in rows)
+        assert row["runs"] == len(rows)
+        assert row["leader_failed"] == failed
+        assert row["took_over"] == sum(not math.isnan(r.takeover_time_s) for r in rows)
+        for case in FAILURE_OUTCOMES:
+            assert row[case] == cases.count(case), (env, leader, case)
+        share = cases.count("completed") / failed if failed else math.nan
+        assert_allclose(row["completed_share"], share, equal_nan=True)
+
+
+def test_failure_recovery_share_is_nan_without_failures():
+    summary = pd.DataFrame({"run": [0], "env": ["open"], "leader": ["it2"], "success": [True],
+                            "leader_failed": [False], "takeover_time_s": [np.nan]})  # fmt: skip
+    events = pd.DataFrame({"run": [], "robot": [], "kind": []})
+    assert math.isnan(failure_recovery(summary, events)["completed_share"].iloc[0])
+
+
+def test_failure_outcomes_of_real_runs():
+    # Open space, the leader vanishes at 5 s: with the take-over the follower leads the way
+    # to the target; without it there is no leader any more and nobody reaches the target.
+    cfg = SimConfig(t_max=90.0)
+    kw = dict(leader="it2", follower="it2", config=cfg, leader_fails_at=5.0,
+              leader_failure="disappear", record=False)  # fmt: skip
+    with_takeover = run_scenario("open", **kw)
+    without = run_scenario("open", takeover=False, **kw)
+    out = [failure_outcomes(sc.summary(), sc.result.events).iloc[0]
+           for sc in (with_takeover, without)]  # fmt: skip
+    assert out == ["completed", "wandered"]
+    # Two robots driving east at a wall: the leader crashes, the follower runs into it.
+    res = simulate(load_world("open"), leader=ConstantController(9.0, 0.0),
+                   follower=ConstantController(9.0, 0.0), seeds=[0],
+                   config=SimConfig(t_max=60.0))  # fmt: skip
+    summary = res.summary()
+    assert failure_outcomes(summary, res.events).tolist() == ["robots collided"]
+
+
+# --------------------------------------------------------------------------------------------
+# The paper's Table 2 and the data rates
+# --------------------------------------------------------------------------------------------
+
+
+def test_load_paper_table2_holds_the_printed_values():
+    # Transcribed from the paper's Table 2: (data T1, data IT2, time T1, time IT2).
+    printed = {
+        "circle": (1169, 486, 63.9, 111.7),
+        "oval": (360, 305, 20.7, 93.5),
+        "six-obstacles": (1086, 415, 62.7, 156.8),
+        "open": (1074, 836, 86.3, 107.8),
+    }
+    t = load_paper_table2().set_index(["environment", "controller"])
+    for env, (d1, d2, t1, t2) in printed.items():
+        assert (t.loc[(env, "t1"), "data_total"], t.loc[(env, "it2"), "data_total"]) == (d1, d2)
+        assert (t.loc[(env, "t1"), "time_s"], t.loc[(env, "it2"), "time_s"]) == (t1, t2)
+    assert sorted(t.index[t["failed"]]) == [("circle", "t1"), ("oval", "t1")]
+
+
+def test_data_rates_of_the_paper_differ_fourfold_within_one_environment():
+    r = data_rates(load_paper_table2()).set_index(["environment", "controller"])
+    assert_allclose(r.loc[("circle", "t1"), "data_per_s"], 1169 / 63.9)
+    assert_allclose(r.loc[("circle", "t1"), "data_per_s"] / r.loc[("circle", "it2"), "data_per_s"],
+                    (1169 / 63.9) / (486 / 111.7))  # fmt: skip
+    assert r["data_per_s"].max() / r["data_per_s"].min() > 4
+
+
+def test_data_rates_of_our_runs_are_the_control_rate():
+    # Our "data (total)" counts control cycles, so every run logs 1 / dt of them per second.
+    sc = run_scenario("open", leader="it2", follower="it2", seeds=[0, 1], sensor_noise=2.0,
+                      config=SimConfig(t_max=20.0), record=False)  # fmt: skip
+    s = sc.summary()
+    r = data_rates(s.assign(time_s=s["steps"] * sc.result.dt))
+    assert_allclose(r["data_per_s"], 1.0 / sc.result.dt)
+
+
+def test_data_rates_rejects_non_positive_times():
+    with pytest.raises(ValueError, match="times must be positive"):
+        data_rates(pd.DataFrame({"data_total": [1], "time_s": [0.0]}))
+
+
+# --------------------------------------------------------------------------------------------
+# table2_runs, table2_ours, table2_comparison
+# --------------------------------------------------------------------------------------------
+
+
+def test_table2_runs_of_a_success_and_of_a_crash():
+    ok = run_scenario("open", leader="it2", follower="it2", record=False)
+    s = ok.summary()
+    row = table2_runs(s, ok.result.events).iloc[0]
+    assert not row["failed"] and row["time_s"] == s["time_to_target_s"].iloc[0]
+    assert row["data_total"] == s["steps"].iloc[0] and math.isnan(row["fail_time_s"])
+
+    res = simulate(load_world("open"), leader=ConstantController(9.0, 0.0),
+                   follower=ConstantController(9.0, 0.0), seeds=[0],
+                   config=SimConfig(t_max=60.0, accel_max=1e6))  # fmt: skip
+    crash = res.summary().assign(env="open", leader="const", data_total=res.steps)
+    row = table2_runs(crash, res.events).iloc[0]
+    assert row["failed"] and not row["follower_finished"]
+    assert_allclose(row["fail_time_s"], (500 - 17.5 - 100) / 9.0, atol=1e-6)
+
+
+def test_table2_runs_fail_time_of_a_timeout_is_the_run_end():
+    sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=10.0),
+                      record=False)  # fmt: skip
+    row = table2_runs(sc.summary(), sc.result.events).iloc[0]
+    assert row["failed"] and row["fail_time_s"] == pytest.approx(10.0)
+
+
+def _paper_as_ours(paper, *, swap=False):
+    """The paper's table in our format: the same values (or T1 and IT2 swapped)."""
+    rows = []
+    for r in paper.itertuples():
+        name = {"t1": "t1-8", "it2": "it2"}[r.controller]
+        if swap:
+            name = {"t1-8": "it2", "it2": "t1-8"}[name]
+        rows.append({"environment": r.environment, "controller": name, "n": 1,
+                     "data_total": float(r.data_total), "fail_share": float(r.failed),
+                     "time_s": np.nan if r.failed else r.time_s,
+                     "fail_time_s": r.time_s if r.failed else np.nan,
+                     "follower_finished": 0})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def test_table2_comparison_of_the_paper_with_itself_agrees_everywhere():
+    paper = load_paper_table2()
+    cmp = table2_comparison(paper, _paper_as_ours(paper))
+    assert list(cmp.index) == ["circle", "oval", "six-obstacles", "open"]
+    for name in ("who fails", "fewer data", "faster"):
+        assert (cmp[name] == "agree").all(), name
+    assert (cmp["time T1 ours"] == cmp["time T1 paper"]).all()
+    assert cmp.loc["circle", "time T1 paper"] == "fail in 63.9"
+    assert cmp["who fails paper"].tolist() == ["T1", "T1", "none", "none"]
+    assert cmp["faster paper"].tolist() == ["IT2", "IT2", "T1", "T1"]
+
+
+def test_table2_comparison_with_controllers_swapped_differs_everywhere():
+    paper = load_paper_table2()
+    cmp = table2_comparison(paper, _paper_as_ours(paper, swap=True))
+    assert (cmp["fewer data"] == "differs").all()
+    assert (cmp["faster"] == "differs").all()
+    # Where neither paper controller fails, swapping them leaves "who fails" unchanged.
+    assert cmp["who fails"].tolist() == ["differs", "differs", "agree", "agree"]
+
+
+def test_table2_comparison_uses_the_requested_type1_row():
+    paper = load_paper_table2()
+    ours = _paper_as_ours(paper)
+    t27 = ours[ours["controller"] == "t1-8"].assign(controller="t1-27", data_total=1.0)
+    both = pd.concat([ours, t27])
+    assert (table2_comparison(paper, both, t1="t1-27")["fewer data ours"] == "T1").all()
+    with pytest.raises(ValueError, match="`ours` must have rows for 'circle'"):
+        table2_comparison(paper, ours, t1="t1-27")
+    with pytest.raises(ValueError, match="`majority` must be in"):
+        table2_comparison(paper, ours, majority=1.0)
+
+
+def test_table2_ours_averages_like_pandas_by_hand(rng):
+    n = 24
+    failed = rng.random(n) < 0.4
+    runs = pd.DataFrame({
+        "environment": rng.choice(["open", "oval"], n),
+        "controller": rng.choice(["it2", "t1-8"], n),
+        "data_total": rng.integers(100, 2000, n), "failed": failed,
+        "time_s": rng.uniform(10, 200, n),
+        "fail_time_s": np.where(failed, rng.uniform(5, 90, n), np.nan),
+        "follower_finished": failed & (rng.random(n) < 0.5),
+    })  # fmt: skip
+    got = table2_ours(runs).set_index(["environment", "controller"])
+    for (env, ctrl), row in got.iterrows():
+        sel = runs[(runs.environment == env) & (runs.controller == ctrl)]
+        ok = [r.time_s for r in sel.itertuples() if not r.failed]
+        bad = [r.fail_time_s for r in sel.itertuples() if r.failed]
+        assert row["n"] == len(sel)
+        assert_allclose(row["data_total"], sum(sel.data_total) / len(sel))
+        assert_allclose(row["fail_share"], len(bad) / len(sel))
+        assert_allclose(row["time_s"], sum(ok) / len(ok) if ok else np.nan, equal_nan=True)
+        assert_allclose(row["fail_time_s"], sum(bad) / len(bad) if bad else np.nan,
+                        equal_nan=True)  # fmt: skip
+        assert row["follower_finished"] == sum(sel.follower_finished)
