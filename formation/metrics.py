@@ -8,6 +8,8 @@ others as followers (the simulator's convention).
 - Leader failure: :func:`failure_outcomes` sorts each run into the paper's cases (Fig. 14:
   the follower completes the task, leader and follower collide, the follower crashes, or it
   wanders until the run ends) and :func:`failure_recovery` counts them per group.
+- Why robots collide: :func:`disc_view` gives where one robot's disc lies in another's field
+  of view (the sensors see only within 45 degrees of the heading).
 - Table 2: :func:`load_paper_table2` reads the paper's table, :func:`data_rates` shows what
   its "Data (total)" per second would be, :func:`table2_runs` reduces our runs to the table's
   two quantities, :func:`table2_ours` averages them and :func:`table2_comparison` puts ours
@@ -22,11 +24,14 @@ References
 import numpy as np
 import pandas as pd
 
+from formation import constants
 from formation._data import data_path
+from formation.kinematics import wrap_angle
 
 __all__ = [
     "FAILURE_OUTCOMES",
     "data_rates",
+    "disc_view",
     "failure_outcomes",
     "failure_recovery",
     "first_collision_time",
@@ -193,6 +198,59 @@ def failure_recovery(summary, events, *, by=("env", "leader")):
     with np.errstate(invalid="ignore", divide="ignore"):
         share = out["completed"] / out["leader_failed"].where(out["leader_failed"] > 0)
     return out.assign(completed_share=share.astype(float))
+
+
+def disc_view(observer, other, *, radius=constants.ROBOT_RADIUS_PX):
+    """Return where another robot's disc lies as seen from a robot: gap, bearing, half-width.
+
+    Parameters
+    ----------
+    observer, other : (..., 3) array_like
+        Poses ``(x, y, theta)`` in px and rad, broadcast against each other.
+    radius : float
+        Both robots' radius, px (> 0).
+
+    Returns
+    -------
+    gap : ndarray
+        Rim-to-rim distance, px (0 at contact), shape ``broadcast(...)``.
+    bearing : ndarray
+        Direction of the other robot's centre from the observer's heading, rad, in
+        :math:`(-\\pi, \\pi]`, positive to the left.
+    half_width : ndarray
+        Half the angle the other disc spans seen from the observer's centre, rad.
+
+    Raises
+    ------
+    ValueError
+        If ``radius`` is not positive or a pose does not end in 3 components.
+
+    Notes
+    -----
+    With :math:`d` the distance between the centres, the gap is :math:`d - 2r`, the bearing
+    :math:`\\operatorname{atan2}(\\Delta y, \\Delta x) - \\theta` and the half-width
+    :math:`\\arcsin(r / d)` (the tangents from the observer's centre). A ray from the
+    observer at angle :math:`\\alpha` from its heading meets the disc exactly when
+    :math:`|\\alpha - \\text{bearing}| \\le` half-width, so a disc whose extent lies outside
+    every sensor ray is invisible however near it is.
+
+    Examples
+    --------
+    >>> gap, bearing, half = disc_view([0.0, 0.0, 0.0], [0.0, 70.0, 0.0], radius=17.5)
+    >>> float(gap), round(float(np.degrees(bearing))), round(float(np.degrees(half)), 1)
+    (35.0, 90, 14.5)
+    """
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"`radius` must be finite and positive, got {radius!r}")
+    a, b = np.asarray(observer, dtype=float), np.asarray(other, dtype=float)
+    for name, pose in (("observer", a), ("other", b)):
+        if pose.shape[-1:] != (3,):
+            raise ValueError(f"`{name}` must have shape (..., 3), got {pose.shape}")
+    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    d = np.hypot(dx, dy)
+    bearing = wrap_angle(np.arctan2(dy, dx) - a[..., 2])
+    half = np.arcsin(np.clip(radius / np.maximum(d, radius), 0.0, 1.0))
+    return d - 2.0 * radius, bearing, half
 
 
 def load_paper_table2():

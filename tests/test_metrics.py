@@ -1,6 +1,7 @@
 """Tests of formation.metrics: leader-failure outcomes and the Table 2 comparison."""
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pandas as pd
@@ -12,6 +13,7 @@ from formation.experiments import run_scenario
 from formation.metrics import (
     FAILURE_OUTCOMES,
     data_rates,
+    disc_view,
     failure_outcomes,
     failure_recovery,
     first_collision_time,
@@ -21,7 +23,7 @@ from formation.metrics import (
     table2_runs,
 )
 from formation.sim import ConstantController, SimConfig, simulate
-from formation.world import load_world
+from formation.world import load_world, ray_cast
 
 # --------------------------------------------------------------------------------------------
 # Helpers: random event and summary tables, and slow row-by-row oracles
@@ -297,3 +299,40 @@ def test_table2_ours_averages_like_pandas_by_hand(rng):
         assert_allclose(row["fail_time_s"], sum(bad) / len(bad) if bad else np.nan,
                         equal_nan=True)  # fmt: skip
         assert row["follower_finished"] == sum(sel.follower_finished)
+
+
+# --------------------------------------------------------------------------------------------
+# disc_view
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("observer", "other"),
+    [((200.0, 225.0, 0.0), (260.0, 240.0, 1.0)), ((250.0, 200.0, 2.5), (190.0, 260.0, 0.0)),
+     ((240.0, 230.0, -3.0), (240.0, 151.0, 0.0))],
+    ids=["ahead", "behind-left", "below"],
+)  # fmt: skip
+def test_disc_view_agrees_with_ray_casting(observer, other):
+    # Independent reference: the exact ray caster against the other robot as a solid circle.
+    r = constants.ROBOT_RADIUS_PX
+    world = replace(load_world("open"), circles=np.array([[other[0], other[1], r]]))
+    gap, bearing, half = disc_view(observer, other, radius=r)
+    d = np.hypot(other[0] - observer[0], other[1] - observer[1])
+    far = d + r  # beyond the circle: a ray reading this missed it (the walls are farther)
+    heading = observer[2]
+    centre = ray_cast(world, np.array(observer[:2]), heading + bearing, max_range=far)
+    assert_allclose(centre, d - r, atol=1e-9)  # the centre ray stops at the disc's near rim
+    assert_allclose(gap, d - 2 * r, atol=1e-12)
+    origin, sides = np.array(observer[:2]), np.array([-1.0, 1.0])
+    inside = ray_cast(world, origin, heading + bearing + 0.999 * half * sides, max_range=far)
+    outside = ray_cast(world, origin, heading + bearing + 1.001 * half * sides, max_range=far)
+    assert np.all(inside < far) and np.all(outside == far)
+
+
+def test_disc_view_broadcasts_and_rejects_bad_input():
+    gap, bearing, half = disc_view(np.zeros((4, 1, 3)), np.ones((5, 3)) * [50.0, 0.0, 0.0])
+    assert gap.shape == bearing.shape == half.shape == (4, 5)
+    with pytest.raises(ValueError, match="`radius` must be finite and positive, got -1"):
+        disc_view([0, 0, 0], [1, 1, 0], radius=-1)
+    with pytest.raises(ValueError, match=r"`other` must have shape \(..., 3\), got \(2,\)"):
+        disc_view([0, 0, 0], [1, 1])

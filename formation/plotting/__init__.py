@@ -4,6 +4,7 @@ One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported 
 function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
+from formation.plotting.failure import OUTCOME_COLOURS, plot_disc_view, plot_failure_outcomes
 from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_time_series
@@ -17,6 +18,7 @@ from formation.plotting.world import (
 
 __all__: list[str] = [
     "EVENT_MARKERS",
+    "OUTCOME_COLOURS",
     "draw_grid",
     "draw_robot",
     "draw_robots",
@@ -24,6 +26,8 @@ __all__: list[str] = [
     "draw_trajectories",
     "draw_world",
     "plot_control_surface",
+    "plot_disc_view",
+    "plot_failure_outcomes",
     "plot_firing_boxes",
     "plot_formation_geometry",
     "plot_fuzzy_variable",
