@@ -8,8 +8,11 @@ others as followers (the simulator's convention).
 - Leader failure: :func:`failure_outcomes` sorts each run into the paper's cases (Fig. 14:
   the follower completes the task, leader and follower collide, the follower crashes, or it
   wanders until the run ends) and :func:`failure_recovery` counts them per group.
+- :func:`claim_only_it2` checks the paper's claim that only the IT2 follower completes the
+  task after its leader fails.
 - Why robots collide: :func:`disc_view` gives where one robot's disc lies in another's field
-  of view (the sensors see only within 45 degrees of the heading).
+  of view and :func:`disc_in_view` whether any sensor ray meets it (the sensors see only
+  within 45 degrees of the heading).
 - Table 2: :func:`load_paper_table2` reads the paper's table, :func:`data_rates` shows what
   its "Data (total)" per second would be, :func:`table2_runs` reduces our runs to the table's
   two quantities, :func:`table2_ours` averages them and :func:`table2_comparison` puts ours
@@ -27,10 +30,13 @@ import pandas as pd
 from formation import constants
 from formation._data import data_path
 from formation.kinematics import wrap_angle
+from formation.sensors import SensorModel
 
 __all__ = [
     "FAILURE_OUTCOMES",
+    "claim_only_it2",
     "data_rates",
+    "disc_in_view",
     "disc_view",
     "failure_outcomes",
     "failure_recovery",
@@ -198,6 +204,96 @@ def failure_recovery(summary, events, *, by=("env", "leader")):
     with np.errstate(invalid="ignore", divide="ignore"):
         share = out["completed"] / out["leader_failed"].where(out["leader_failed"] > 0)
     return out.assign(completed_share=share.astype(float))
+
+
+def claim_only_it2(recovery, *, t1=("t1-8", "t1-27"), majority=0.5):
+    """Check, per world, the paper's claim that only the IT2 follower completes the task.
+
+    Parameters
+    ----------
+    recovery : pandas.DataFrame
+        Rows of :func:`failure_recovery` grouped by ``env`` and ``leader``, with a row for
+        ``"it2"`` and for each of ``t1`` in every world.
+    t1 : sequence of str
+        The type-1 controllers.
+    majority : float
+        A follower *completes the task* in a world when it did so in more than this share of
+        the runs whose leader failed, in [0, 1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per world (in order of appearance): ``<kind> share`` and ``<kind> n`` (runs
+        whose leader failed) per controller, ``ours`` (which followers complete the task:
+        "IT2 only", "IT2 and type-1", "type-1 only" or "none") and ``claim`` ("agree" when
+        ours is "IT2 only", the paper's Section 4.3 and Fig. 15, else "differs"). A world where
+        some controller's leader never failed has NaN shares and claim "n/a".
+
+    Raises
+    ------
+    ValueError
+        If a column or a controller's row is missing, or ``majority`` is out of range.
+
+    Examples
+    --------
+    >>> r = pd.DataFrame({"env": ["open"] * 3, "leader": ["t1-8", "t1-27", "it2"],
+    ...                   "leader_failed": [20, 20, 20], "completed_share": [0.9, 0.0, 1.0]})
+    >>> claim_only_it2(r)[["ours", "claim"]].values.tolist()
+    [['IT2 and type-1', 'differs']]
+    """
+    _require(recovery, "recovery", ("env", "leader", "leader_failed", "completed_share"))
+    if not (0.0 <= majority < 1.0):
+        raise ValueError(f"`majority` must be in [0, 1), got {majority!r}")
+    kinds = [*t1, "it2"]
+    table = recovery.set_index(["env", "leader"])
+    rows = {}
+    for env in dict.fromkeys(recovery["env"]):
+        missing = [k for k in kinds if (env, k) not in table.index]
+        if missing:
+            raise ValueError(f"`recovery` must have rows for {env!r} and {missing}, got none")
+        row = {}
+        for k in kinds:
+            row[f"{k} share"] = float(table.loc[(env, k), "completed_share"])
+            row[f"{k} n"] = int(table.loc[(env, k), "leader_failed"])
+        shares = [row[f"{k} share"] for k in kinds]
+        if any(np.isnan(shares)):
+            row["ours"], row["claim"] = "n/a", "n/a"
+        else:
+            it2 = row["it2 share"] > majority
+            type1 = any(row[f"{k} share"] > majority for k in t1)
+            row["ours"] = {(True, False): "IT2 only", (True, True): "IT2 and type-1",
+                           (False, True): "type-1 only"}.get((it2, type1), "none")  # fmt: skip
+            row["claim"] = "agree" if row["ours"] == "IT2 only" else "differs"
+        rows[env] = row
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("env")
+
+
+def disc_in_view(bearing, half_width, *, sensor=SensorModel()):
+    """Return whether any sensor ray points at a disc (range and occlusion aside).
+
+    Parameters
+    ----------
+    bearing, half_width : array_like
+        The disc's bearing and half-width from the observer's heading, rad
+        (:func:`disc_view`), broadcast against each other.
+    sensor : formation.sensors.SensorModel
+        The observer's sensors; every ray of :attr:`~formation.sensors.SensorModel.ray_angles`
+        counts.
+
+    Returns
+    -------
+    ndarray of bool
+        True where some ray's direction lies within ``half_width`` of ``bearing``.
+
+    Examples
+    --------
+    >>> disc_in_view(np.radians([0.0, -70.0, -76.0]), np.radians(30.0)).tolist()
+    [True, True, False]
+    """
+    rays = np.asarray(sensor.ray_angles, dtype=float)
+    b = np.asarray(bearing, dtype=float)[..., None]
+    h = np.asarray(half_width, dtype=float)[..., None]
+    return np.any(np.abs(wrap_angle(rays - b)) <= h, axis=-1)
 
 
 def disc_view(observer, other, *, radius=constants.ROBOT_RADIUS_PX):

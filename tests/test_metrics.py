@@ -12,7 +12,9 @@ from formation import constants
 from formation.experiments import run_scenario
 from formation.metrics import (
     FAILURE_OUTCOMES,
+    claim_only_it2,
     data_rates,
+    disc_in_view,
     disc_view,
     failure_outcomes,
     failure_recovery,
@@ -22,6 +24,7 @@ from formation.metrics import (
     table2_ours,
     table2_runs,
 )
+from formation.sensors import SensorModel
 from formation.sim import ConstantController, SimConfig, simulate
 from formation.world import load_world, ray_cast
 
@@ -336,3 +339,45 @@ def test_disc_view_broadcasts_and_rejects_bad_input():
         disc_view([0, 0, 0], [1, 1, 0], radius=-1)
     with pytest.raises(ValueError, match=r"`other` must have shape \(..., 3\), got \(2,\)"):
         disc_view([0, 0, 0], [1, 1])
+
+
+def test_disc_in_view_agrees_with_casting_every_sensor_ray(rng):
+    # Independent reference: cast the sensor's rays at the other robot as a solid circle.
+    r, sensor = constants.ROBOT_RADIUS_PX, SensorModel()
+    observer = np.array([250.0, 225.0, 0.4])
+    hits = 0
+    for _ in range(200):
+        d, phi = rng.uniform(2 * r + 1, 150.0), rng.uniform(-np.pi, np.pi)
+        other = observer + np.array([d * np.cos(phi), d * np.sin(phi), 0.0])
+        world = replace(load_world("open"), circles=np.array([[other[0], other[1], r]]))
+        angles = observer[2] + np.asarray(sensor.ray_angles)
+        seen = ray_cast(world, observer[:2], angles, max_range=d + r) < d + r
+        _, bearing, half = disc_view(observer, other, radius=r)
+        assert bool(disc_in_view(bearing, half, sensor=sensor)) == bool(seen.any()), (d, phi)
+        hits += bool(seen.any())
+    assert 20 < hits < 180  # both cases were exercised
+
+
+def _recovery(shares, failed=20):
+    kinds = ("t1-8", "t1-27", "it2")
+    return pd.DataFrame({"env": ["w"] * 3, "leader": kinds, "leader_failed": [failed] * 3,
+                         "completed_share": shares})  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("shares", "ours", "claim"),
+    [((0.0, 0.1, 0.9), "IT2 only", "agree"), ((0.6, 0.0, 0.9), "IT2 and type-1", "differs"),
+     ((0.0, 0.7, 0.5), "type-1 only", "differs"), ((0.0, 0.0, 0.5), "none", "differs"),
+     ((0.0, np.nan, 1.0), "n/a", "n/a")],
+    ids=["paper", "both", "type1", "none", "no-failure"],
+)  # fmt: skip
+def test_claim_only_it2_cases(shares, ours, claim):
+    row = claim_only_it2(_recovery(shares)).iloc[0]
+    assert (row["ours"], row["claim"]) == (ours, claim)
+
+
+def test_claim_only_it2_rejects_missing_rows_and_bad_majority():
+    with pytest.raises(ValueError, match="`recovery` must have rows for 'w' and"):
+        claim_only_it2(_recovery((0.0, 0.0, 1.0)).iloc[1:])
+    with pytest.raises(ValueError, match="`majority` must be in"):
+        claim_only_it2(_recovery((0.0, 0.0, 1.0)), majority=-0.1)
