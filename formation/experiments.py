@@ -77,7 +77,7 @@ class Scenario:
         Besides the simulator's columns (:meth:`formation.sim.SimResult.summary`):
         ``env`` (each run's world), ``leader``, ``follower``; ``data_total``, our reading of
         Table 2's undefined "Data (total)": the number of control cycles until the run ended
-        (errata T1); ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``, the turn-rate
+        (errata R7-1); ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``, the turn-rate
         statistics in revolutions per minute as the paper's Figs 10-11 give them.
         """
         s = self.result.summary()

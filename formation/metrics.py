@@ -33,8 +33,9 @@ Leader failure (Section 4.3):
 
 Table 2 (Section 4.1): :func:`load_paper_table2` reads the paper's table, :func:`data_rates`
 shows what its "Data (total)" per second would be, :func:`table2_runs` reduces our runs to the
-table's two quantities, :func:`table2_ours` averages them and :func:`table2_comparison` puts
-ours beside the paper's, cell by cell (errata R7-1 to R7-3).
+table's two quantities, :func:`table2_ours` averages them, :func:`table2_comparison` puts
+ours beside the paper's, cell by cell, and :func:`table2_ratios` gives IT2 over type-1 for
+both (errata R7-1 to R7-3).
 
 Arrays put time first, as the simulator records them: ``(T + 1, runs, robots, ...)``.
 
@@ -73,6 +74,7 @@ __all__ = [
     "robot_summary",
     "table2_comparison",
     "table2_ours",
+    "table2_ratios",
     "table2_runs",
     "turn_rate_statistics",
 ]
@@ -785,7 +787,7 @@ def data_rates(table):
     -----
     Data logged at a fixed period :math:`T` number :math:`t / T` after :math:`t` seconds,
     so every row of such a table has the same rate :math:`1 / T`. The paper's rows range from
-    2.6 to 18.3 per second (errata T1).
+    2.6 to 18.3 per second (errata R7-1).
 
     Examples
     --------
@@ -817,7 +819,7 @@ def table2_runs(summary, events):
     pandas.DataFrame
         One row per run: ``environment``, ``controller`` (the leader's kind; in Table 2 both
         robots run the same controller), ``seed``, ``data_total`` (control cycles until the
-        run ended, errata T1), ``failed``, ``time_s`` and ``fail_time_s``,
+        run ended, errata R7-1), ``failed``, ``time_s`` and ``fail_time_s``,
         ``follower_finished``.
 
     Notes
@@ -827,7 +829,7 @@ def table2_runs(summary, events):
     a run that did not fail, ``time_s`` is its time to the target; for one that did,
     ``fail_time_s`` and ``time_s`` are the time of its first collision, or of its end when it
     timed out without one. ``follower_finished`` marks failed runs that a follower still
-    completed after taking over (errata T3).
+    completed after taking over (errata R7-3).
 
     Raises
     ------
@@ -932,6 +934,26 @@ def _time_cell(failed, time_s, fail_time_s):
     return f"fail in {fail_time_s:.1f}" if failed else f"{time_s:.1f}"
 
 
+def _table2_pairs(paper, ours, *, t1, majority):
+    """Yield, per environment of ``paper`` in its order, its T1 and IT2 rows and ours."""
+    _require(paper, "paper", ("environment", "controller", "data_total", "time_s", "failed"))
+    _require(ours, "ours", ("environment", "controller", "data_total", "fail_share", "time_s",
+                            "fail_time_s"))  # fmt: skip
+    if not (0.0 <= majority < 1.0):
+        raise ValueError(f"`majority` must be in [0, 1), got {majority!r}")
+    mine = ours.set_index(["environment", "controller"])
+    theirs = paper.set_index(["environment", "controller"])
+    for env in dict.fromkeys(paper["environment"]):
+        missing = [c for c in (t1, "it2") if (env, c) not in mine.index]
+        if missing:
+            raise ValueError(f"`ours` must have rows for {env!r} and {missing}, got none")
+        yield (
+            env,
+            (theirs.loc[(env, "t1")], theirs.loc[(env, "it2")]),
+            (mine.loc[(env, t1)], mine.loc[(env, "it2")]),
+        )
+
+
 def table2_comparison(paper, ours, *, t1="t1-8", majority=0.5):
     """Put our Table 2 beside the paper's, with agree/differs per comparable cell.
 
@@ -942,7 +964,7 @@ def table2_comparison(paper, ours, *, t1="t1-8", majority=0.5):
     ours : pandas.DataFrame
         Our table (:func:`table2_ours`), with a row per environment for ``t1`` and ``"it2"``.
     t1 : str
-        Which of our type-1 controllers stands for the paper's "T1FLC" (errata T2).
+        Which of our type-1 controllers stands for the paper's "T1FLC" (errata R7-2).
     majority : float
         A controller *fails* in our table when more than this share of its runs failed
         (with one run: when it failed), in [0, 1).
@@ -979,20 +1001,8 @@ def table2_comparison(paper, ours, *, t1="t1-8", majority=0.5):
     >>> row[["who fails paper", "who fails ours", "who fails", "faster"]].tolist()
     ['T1', 'none', 'differs', 'agree']
     """
-    _require(paper, "paper", ("environment", "controller", "data_total", "time_s", "failed"))
-    _require(ours, "ours", ("environment", "controller", "data_total", "fail_share", "time_s",
-                            "fail_time_s"))  # fmt: skip
-    if not (0.0 <= majority < 1.0):
-        raise ValueError(f"`majority` must be in [0, 1), got {majority!r}")
-    mine = ours.set_index(["environment", "controller"])
-    theirs = paper.set_index(["environment", "controller"])
     rows = {}
-    for env in dict.fromkeys(paper["environment"]):
-        missing = [c for c in (t1, "it2") if (env, c) not in mine.index]
-        if missing:
-            raise ValueError(f"`ours` must have rows for {env!r} and {missing}, got none")
-        p1, p2 = theirs.loc[(env, "t1")], theirs.loc[(env, "it2")]
-        o1, o2 = mine.loc[(env, t1)], mine.loc[(env, "it2")]
+    for env, (p1, p2), (o1, o2) in _table2_pairs(paper, ours, t1=t1, majority=majority):
         f1, f2 = o1["fail_share"] > majority, o2["fail_share"] > majority
         cells = {
             "data T1 paper": int(p1["data_total"]), "data T1 ours": round(o1["data_total"]),
@@ -1016,4 +1026,54 @@ def table2_comparison(paper, ours, *, t1="t1-8", majority=0.5):
             same = cells[f"{name} paper"] == cells[f"{name} ours"]
             cells[name] = "agree" if same else "differs"
         rows[env] = cells
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("environment")
+
+
+def table2_ratios(paper, ours, *, t1="t1-8", majority=0.5):
+    """Return Table 2's IT2 / type-1 ratios, the paper's beside ours, per environment.
+
+    Parameters
+    ----------
+    paper, ours, t1, majority
+        As in :func:`table2_comparison`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by environment in the paper's order: ``data paper``, ``data ours`` (IT2's
+        "data (total)" over type-1's) and ``time paper``, ``time ours`` (IT2's time to the
+        target over type-1's; NaN where either controller fails, since a failure time is no
+        time to the target).
+
+    Raises
+    ------
+    ValueError
+        If a column is missing, ``majority`` is out of range, or ``ours`` lacks a row the
+        paper has.
+
+    Notes
+    -----
+    A ratio below 1 means IT2 needs less: :math:`r = q_{IT2} / q_{T1}` for ``q`` the data
+    or the time. The paper's own data ratios run from 0.38 (six obstacles) to 0.85 (oval).
+
+    Examples
+    --------
+    >>> paper = load_paper_table2()
+    >>> paper = paper[paper["environment"] == "six-obstacles"]
+    >>> ours = pd.DataFrame({"environment": ["six-obstacles"] * 2, "controller": ["t1-8", "it2"],
+    ...                      "data_total": [1000.0, 500.0], "fail_share": [0.0, 0.0],
+    ...                      "time_s": [100.0, 50.0], "fail_time_s": [np.nan, np.nan]})
+    >>> table2_ratios(paper, ours).round(2).values.tolist()
+    [[0.38, 0.5, 2.5, 0.5]]
+    """
+    rows = {}
+    for env, (p1, p2), (o1, o2) in _table2_pairs(paper, ours, t1=t1, majority=majority):
+        ours_failed = o1["fail_share"] > majority or o2["fail_share"] > majority
+        rows[env] = {
+            "data paper": float(p2["data_total"]) / float(p1["data_total"]),
+            "data ours": float(o2["data_total"]) / float(o1["data_total"]),
+            "time paper": np.nan if p1["failed"] or p2["failed"]
+            else float(p2["time_s"]) / float(p1["time_s"]),
+            "time ours": np.nan if ours_failed else float(o2["time_s"]) / float(o1["time_s"]),
+        }  # fmt: skip
     return pd.DataFrame.from_dict(rows, orient="index").rename_axis("environment")

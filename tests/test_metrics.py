@@ -30,6 +30,7 @@ from formation.metrics import (
     robot_summary,
     table2_comparison,
     table2_ours,
+    table2_ratios,
     table2_runs,
     turn_rate_statistics,
 )
@@ -463,6 +464,30 @@ def test_table2_comparison_uses_the_requested_type1_row():
         table2_comparison(paper, ours, t1="t1-27")
     with pytest.raises(ValueError, match="`majority` must be in"):
         table2_comparison(paper, ours, majority=1.0)
+
+
+def test_table2_ratios_of_the_paper_with_itself_are_the_printed_quotients():
+    # Quotients of the printed Table 2 (IT2 over T1FLC), worked by hand from the paper.
+    paper = load_paper_table2()
+    r = table2_ratios(paper, _paper_as_ours(paper))
+    data = [486 / 1169, 305 / 360, 415 / 1086, 836 / 1074]
+    assert_allclose(r["data paper"], data)
+    assert_allclose(r["data ours"], data)
+    # "Fail in" rows (circle, oval) have no time to the target, so no time ratio.
+    assert_allclose(r["time paper"], [np.nan, np.nan, 156.8 / 62.7, 107.8 / 86.3])
+    assert_allclose(r["time ours"], r["time paper"])
+
+
+def test_table2_ratios_swapped_controllers_invert_and_rejects_bad_input():
+    paper = load_paper_table2()
+    r = table2_ratios(paper, _paper_as_ours(paper, swap=True))
+    assert_allclose(r["data ours"] * r["data paper"], 1.0)
+    # Swapped, the failing controller is IT2 in circle and oval: still no time ratio there.
+    assert r["time ours"].isna().tolist() == [True, True, False, False]
+    with pytest.raises(ValueError, match="`ours` must have rows for 'circle'"):
+        table2_ratios(paper, _paper_as_ours(paper), t1="t1-27")
+    with pytest.raises(ValueError, match="`majority` must be in"):
+        table2_ratios(paper, _paper_as_ours(paper), majority=-0.1)
 
 
 def test_table2_ours_averages_like_pandas_by_hand(rng):
