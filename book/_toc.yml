@@ -9,6 +9,8 @@ parts:
       - file: notebooks/02_fuzzy
       - file: notebooks/03_worlds
       - file: notebooks/05_fuzzy_vs_pid
+      - file: notebooks/06_leader_failure
+      - file: notebooks/07_table2
   - caption: Accounting
     chapters:
       - file: book/scorecard
