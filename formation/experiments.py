@@ -14,7 +14,6 @@ References
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from formation._data import data_path
@@ -50,7 +49,7 @@ class Scenario:
     Attributes
     ----------
     world : World
-        The world.
+        The world of the first run (of every run unless ``worlds`` says otherwise).
     leader, follower : str
         The controller kinds.
     controllers : ControllerSet
@@ -59,6 +58,9 @@ class Scenario:
         Everything the simulator recorded.
     formation : formation.sim.Formation, optional
         Who followed whom; None for the world's column (:meth:`Formation.from_world`).
+    worlds : tuple of World
+        One world per run when the runs had different worlds; empty when every run had
+        ``world``.
     """
 
     world: World
@@ -67,19 +69,23 @@ class Scenario:
     controllers: ControllerSet
     result: SimResult
     formation: Formation | None = None
+    worlds: tuple = ()
+
+    def run_world(self, run=0) -> World:
+        """Return the world of one run."""
+        return self.worlds[run] if self.worlds else self.world
 
     def summary(self) -> pd.DataFrame:
         """Return one row per run, with the columns of :data:`SUMMARY_COLUMNS`.
 
         Besides the simulator's columns (:meth:`formation.sim.SimResult.summary`):
-        ``env``, ``leader``, ``follower``; ``data_total``, our reading of Table 2's undefined
-        "Data (total)": the number of control cycles until the run ended (errata T1);
-        ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``, the turn-rate statistics in
-        revolutions per minute as the paper's Figs 10-11 give them.
+        ``env`` (each run's world), ``leader``, ``follower``; ``data_total``, our reading of
+        Table 2's undefined "Data (total)": the number of control cycles until the run ended
+        (errata R7-1); ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``, the turn-rate
+        statistics in revolutions per minute as the paper's Figs 10-11 give them.
         """
         s = self.result.summary()
         out = s.rename(columns={"world": "env"}).assign(
-            env=self.world.name,
             leader=self.leader,
             follower=self.follower,
             data_total=s["steps"],
@@ -99,8 +105,9 @@ class Scenario:
         if formation is None:
             formation = Formation.from_world(self.world, res.poses.shape[2] - 1)
         table = robot_summary(res, formation)
-        front = {"env": self.world.name, "leader": self.leader, "follower": self.follower,
-                 "seed": res.seeds[table["run"].to_numpy()]}  # fmt: skip
+        runs = table["run"].to_numpy()
+        front = {"env": [self.run_world(r).name for r in runs], "leader": self.leader,
+                 "follower": self.follower, "seed": res.seeds[runs]}  # fmt: skip
         for i, (name, value) in enumerate(front.items()):
             table.insert(i, name, value)
         return table
@@ -154,9 +161,10 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
 
     Parameters
     ----------
-    env : str, path or World
+    env : str, path, World or sequence of them
         A world name (``formation.world.world_names()``), a path to a ``.toml`` file, or a
-        World.
+        World; or one of those per seed (worlds of the same size and ``[formation]``
+        settings), so that several worlds run as one batch.
     leader : {"it2", "t1-8", "t1-27", "pid"}
         The leader's controller.
     follower : {"it2", "t1-8", "t1-27", "pid", "desai"}
@@ -193,13 +201,38 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     Scenario
         The world, the controllers and the simulation.
 
+    Raises
+    ------
+    ValueError
+        If a sequence of worlds does not hold one world per seed, or its worlds' formation
+        settings differ.
+
     Examples
     --------
     >>> sc = run_scenario("open", leader="it2", follower="it2", seeds=[0])
     >>> sc.summary()[["env", "success", "collisions"]].values.tolist()
     [['open', True, 0]]
+    >>> sc = run_scenario(["open", "open"], leader="it2", follower="it2", seeds=[0, 1],
+    ...                   config=SimConfig(t_max=1.0), record=False)
+    >>> sc.summary()["env"].tolist()
+    ['open', 'open']
     """
-    world = _world(env)
+    seeds = list(seeds)
+    several = not isinstance(env, str | Path | World)
+    loaded = {}  # a name given twice is one World: the simulator sets each world up once
+    worlds = tuple(e if isinstance(e, World) else loaded.setdefault(str(e), _world(e))
+                   for e in env) if several else ()  # fmt: skip
+    if several and len(worlds) != len(seeds):
+        raise ValueError(
+            f"`env` must hold one world per seed ({len(seeds)}), got {len(worlds)} worlds"
+        )
+    world = worlds[0] if several else _world(env)
+    for w in worlds[1:]:  # one controller set serves every run: one formation geometry
+        if w.formation != world.formation:
+            raise ValueError(
+                f"`env`'s worlds must share their formation settings: {world.name!r} has "
+                f"{world.formation}, {w.name!r} has {w.formation}"
+            )
     formation = _formation(world, shape, n_followers)
     config = _config(config, sensor_noise=sensor_noise, actuator_noise=actuator_noise,
                      leader_fails_at=leader_fails_at, leader_failure=leader_failure)  # fmt: skip
@@ -212,11 +245,12 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
         fou_scale=fou_scale,
         rules=rules,
     )
-    result = simulate(world, leader=controllers.leader, follower=controllers.follower,
-                      supervisor=controllers.supervisor, seeds=list(seeds), config=config,
-                      formation=formation, record=record)  # fmt: skip
+    result = simulate(list(worlds) if several else world, leader=controllers.leader,
+                      follower=controllers.follower, supervisor=controllers.supervisor,
+                      seeds=seeds, config=config, formation=formation,
+                      record=record)  # fmt: skip
     return Scenario(world=world, leader=leader, follower=follower, controllers=controllers,
-                    result=result, formation=formation)  # fmt: skip
+                    result=result, formation=formation, worlds=worlds)  # fmt: skip
 
 
 def _formation(world, shape, n_followers) -> Formation:
@@ -272,7 +306,8 @@ def run_batch(envs, *, leader, follower, seeds=(0,), config=None, sensor_noise=0
     Raises
     ------
     ValueError
-        If ``envs`` or ``seeds`` is empty or the worlds' formation settings differ.
+        If ``envs`` or ``seeds`` is empty or the worlds' formation settings differ
+        (:func:`run_scenario`).
 
     Examples
     --------
@@ -285,28 +320,12 @@ def run_batch(envs, *, leader, follower, seeds=(0,), config=None, sensor_noise=0
     seeds = [int(s) for s in seeds]
     if not worlds or not seeds:
         raise ValueError(f"`envs` and `seeds` must not be empty, got {len(worlds)} and {seeds}")
-    shared = worlds[0].formation
-    for w in worlds[1:]:
-        if w.formation != shared:
-            raise ValueError(
-                f"`envs` must share their formation settings: {worlds[0].name!r} has "
-                f"{shared}, {w.name!r} has {w.formation}"
-            )
-    config = _config(config, sensor_noise=sensor_noise, actuator_noise=actuator_noise,
-                     leader_fails_at=None, leader_failure="stop")  # fmt: skip
-    controllers = make_controllers(leader, follower, config=config, b=shared.b,
-                                   takeover=takeover, fou_scale=fou_scale,
-                                   rules=rules)  # fmt: skip
     runs = [(w, s) for w in worlds for s in seeds]
-    result = simulate([w for w, _ in runs], leader=controllers.leader,
-                      follower=controllers.follower, supervisor=controllers.supervisor,
-                      seeds=[s for _, s in runs], config=config, formation=1,
-                      record=True)  # fmt: skip
-    batch = Scenario(world=worlds[0], leader=leader, follower=follower,
-                     controllers=controllers, result=result)  # fmt: skip
-    summary = batch.summary().assign(env=[w.name for w, _ in runs])
-    robots = batch.robot_summary().assign(env=np.repeat([w.name for w, _ in runs], 2))
-    return summary, robots
+    batch = run_scenario([w for w, _ in runs], leader=leader, follower=follower,
+                         seeds=[s for _, s in runs], config=config, sensor_noise=sensor_noise,
+                         actuator_noise=actuator_noise, takeover=takeover, fou_scale=fou_scale,
+                         rules=rules)  # fmt: skip
+    return batch.summary(), batch.robot_summary()
 
 
 #: Per-robot columns that :func:`run_table` adds once per role.

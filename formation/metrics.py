@@ -1,8 +1,14 @@
-"""Metrics of finished runs: turn-rate smoothness, formation error, oscillation cycles.
+"""Metrics of finished runs: smoothness, formation keeping, leader failure and Table 2.
 
 The paper judges its controllers in words ("smoother", "stable velocity", "rough movement",
-Section 4.2 of [1]_). These functions turn the words into numbers computed from what the
-simulator recorded (:class:`formation.sim.SimResult`), per robot:
+Section 4.2 of [1]_) and in one table (Table 2). These functions turn the words into numbers
+computed from what the simulator recorded (:class:`formation.sim.SimResult`) and the tidy
+tables :mod:`formation.experiments` builds from it: a summary (one row per run,
+:data:`formation.experiments.SUMMARY_COLUMNS`) and an events table
+(:attr:`formation.sim.SimResult.events`). Robot 0 starts as the leader and the others as
+followers (the simulator's convention).
+
+Per robot (Section 4.2):
 
 - :func:`turn_rate_statistics`: the peak of :math:`|\\omega|` (the paper's "max amplitude"),
   the total variation of :math:`\\omega` and the RMS of :math:`d\\omega/dt`;
@@ -13,6 +19,23 @@ simulator recorded (:class:`formation.sim.SimResult`), per robot:
   of the paper's undefined "data ... for every cycle" (errata R5-3);
 - :func:`robot_summary`: all of them, one row per run and robot; :func:`batch_statistics`:
   mean, spread and n over a batch, and :func:`format_mean_sd` to print them.
+
+Leader failure (Section 4.3):
+
+- :func:`failure_outcomes` sorts each run into the paper's cases (Fig. 14: the follower
+  completes the task, leader and follower collide, the follower crashes, or it wanders until
+  the run ends) and :func:`failure_recovery` counts them per group;
+- :func:`claim_only_it2` checks the paper's claim that only the IT2 follower completes the
+  task after its leader fails;
+- why robots collide: :func:`disc_view` gives where one robot's disc lies in another's field
+  of view and :func:`disc_in_view` whether any sensor ray meets it (the sensors see only
+  within 45 degrees of the heading).
+
+Table 2 (Section 4.1): :func:`load_paper_table2` reads the paper's table, :func:`data_rates`
+shows what its "Data (total)" per second would be, :func:`table2_runs` reduces our runs to the
+table's two quantities, :func:`table2_ours` averages them, :func:`table2_comparison` puts
+ours beside the paper's, cell by cell, and :func:`table2_ratios` gives IT2 over type-1 for
+both (errata R7-1 to R7-3).
 
 Arrays put time first, as the simulator records them: ``(T + 1, runs, robots, ...)``.
 
@@ -27,16 +50,32 @@ import math
 import numpy as np
 import pandas as pd
 
-from formation.kinematics import desired_follower_pose, offset_point
+from formation import constants
+from formation._data import data_path
+from formation.kinematics import desired_follower_pose, offset_point, wrap_angle
+from formation.sensors import SensorModel
 
 __all__ = [
+    "FAILURE_OUTCOMES",
     "RAD_S_TO_RPM",
     "batch_statistics",
+    "claim_only_it2",
     "cycle_samples",
+    "data_rates",
+    "disc_in_view",
+    "disc_view",
+    "failure_outcomes",
+    "failure_recovery",
+    "first_collision_time",
     "format_mean_sd",
     "formation_error",
     "formation_intact",
+    "load_paper_table2",
     "robot_summary",
+    "table2_comparison",
+    "table2_ours",
+    "table2_ratios",
+    "table2_runs",
     "turn_rate_statistics",
 ]
 
@@ -403,3 +442,638 @@ def format_mean_sd(stats, *, decimals=1):
     table = pd.DataFrame(out, index=stats.index)
     table["n"] = stats.xs("n", axis=1, level=1).max(axis=1).astype(int)
     return table
+
+
+#: The cases of a run after a leader failure, in the order :func:`failure_recovery` reports.
+FAILURE_OUTCOMES = ("completed", "robots collided", "follower crashed", "wandered")
+
+_COLLISION_KINDS = ("crash", "robot-collision")
+_RUN_END_KINDS = ("success", "timeout", "stalled", "collision-end")
+
+
+def _require(table, name, columns):
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise ValueError(f"`{name}` must have the columns {missing}, got {list(table.columns)}")
+
+
+def first_collision_time(events, n_runs):
+    """Return each run's first collision time (a robot hitting the world or a robot), s.
+
+    Parameters
+    ----------
+    events : pandas.DataFrame
+        Columns ``run``, ``t``, ``kind`` (:attr:`formation.sim.SimResult.events`).
+    n_runs : int
+        Number of runs, >= 1 (runs without an event still get a value).
+
+    Returns
+    -------
+    (n_runs,) ndarray of float
+        The earliest ``t`` of a ``"crash"`` or ``"robot-collision"`` event per run, NaN for a
+        run without one.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing or ``n_runs`` is not a positive integer.
+
+    Examples
+    --------
+    >>> ev = pd.DataFrame({"run": [0, 0, 1], "t": [5.0, 2.5, 7.0],
+    ...                    "kind": ["crash", "robot-collision", "timeout"]})
+    >>> first_collision_time(ev, 3).tolist()
+    [2.5, nan, nan]
+    """
+    _require(events, "events", ("run", "t", "kind"))
+    if not (isinstance(n_runs, int | np.integer) and n_runs >= 1):
+        raise ValueError(f"`n_runs` must be a positive integer, got {n_runs!r}")
+    out = np.full(int(n_runs), np.nan)
+    hits = events[events["kind"].isin(_COLLISION_KINDS)]
+    first = hits.groupby("run")["t"].min()
+    out[first.index.to_numpy(dtype=int)] = first.to_numpy(dtype=float)
+    return out
+
+
+def failure_outcomes(summary, events):
+    """Sort each run into what happened after its leader failed (the cases of Fig. 14).
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run, in run order, with ``run``, ``success`` and ``leader_failed``
+        (:meth:`formation.experiments.Scenario.summary`).
+    events : pandas.DataFrame
+        The same runs' events, columns ``run``, ``robot``, ``kind``.
+
+    Returns
+    -------
+    pandas.Series of str
+        Indexed like ``summary``. For a run whose leader failed (a scheduled failure or a
+        leader crash), the first that applies of:
+
+        - ``"completed"``: the run succeeded, so a follower that took over reached the target
+          (Fig. 14(d));
+        - ``"robots collided"``: two robots collided (Fig. 14(b));
+        - ``"follower crashed"``: a robot that started as a follower hit the world;
+        - ``"wandered"``: none of these; the follower drove on until the run timed out or
+          stalled (Fig. 14(a), (c): "unstable", "moves in a new direction").
+
+        ``"no failure"`` for a run whose leader never failed.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing.
+
+    Examples
+    --------
+    >>> s = pd.DataFrame({"run": [0, 1, 2], "success": [True, False, False],
+    ...                   "leader_failed": [True, True, False]})
+    >>> ev = pd.DataFrame({"run": [1, 1], "robot": [0, 1],
+    ...                    "kind": ["robot-collision", "robot-collision"]})
+    >>> failure_outcomes(s, ev).tolist()
+    ['completed', 'robots collided', 'no failure']
+    """
+    _require(summary, "summary", ("run", "success", "leader_failed"))
+    _require(events, "events", ("run", "robot", "kind"))
+    runs = summary["run"].to_numpy()
+    collided = np.isin(runs, events.loc[events["kind"] == "robot-collision", "run"])
+    follower_hit = (events["kind"] == "crash") & (events["robot"] >= 1)
+    crashed = np.isin(runs, events.loc[follower_hit, "run"])
+    success = summary["success"].to_numpy(dtype=bool)
+    failed = summary["leader_failed"].to_numpy(dtype=bool)
+    label = np.select(
+        [~failed, success, collided, crashed],
+        ["no failure", "completed", "robots collided", "follower crashed"],
+        default="wandered",
+    )
+    return pd.Series(label, index=summary.index, name="after_failure")
+
+
+def failure_recovery(summary, events, *, by=("env", "leader")):
+    """Count, per group, how runs ended after a leader failure.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run (see :func:`failure_outcomes`) with the ``by`` columns.
+    events : pandas.DataFrame
+        The same runs' events.
+    by : sequence of str
+        Columns to group by.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group: ``runs``; ``leader_failed``, runs whose leader failed;
+        ``took_over``, runs where a follower became the leader (``takeover_time_s`` not NaN);
+        one count per case of :data:`FAILURE_OUTCOMES`; and ``completed_share``, completed
+        over ``leader_failed`` (NaN when no leader failed): the share of runs in which the
+        follower completed the task after the leader failed.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing.
+
+    Examples
+    --------
+    >>> s = pd.DataFrame({"run": [0, 1], "env": ["open", "open"], "leader": ["it2", "it2"],
+    ...                   "success": [True, False], "leader_failed": [True, True],
+    ...                   "takeover_time_s": [22.0, float("nan")]})
+    >>> ev = pd.DataFrame({"run": [1], "robot": [1], "kind": ["crash"]})
+    >>> r = failure_recovery(s, ev)
+    >>> cols = ["runs", "leader_failed", "completed", "follower crashed", "completed_share"]
+    >>> r[cols].values.tolist()
+    [[2.0, 2.0, 1.0, 1.0, 0.5]]
+    """
+    by = list(by)
+    _require(summary, "summary", [*by, "takeover_time_s"])
+    outcome = failure_outcomes(summary, events)
+    table = summary[by].assign(
+        runs=1,
+        leader_failed=summary["leader_failed"].astype(int),
+        took_over=summary["takeover_time_s"].notna().astype(int),
+        **{case: (outcome == case).astype(int) for case in FAILURE_OUTCOMES},
+    )
+    out = table.groupby(by, sort=False).sum().reset_index()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share = out["completed"] / out["leader_failed"].where(out["leader_failed"] > 0)
+    return out.assign(completed_share=share.astype(float))
+
+
+def claim_only_it2(recovery, *, t1=("t1-8", "t1-27"), majority=0.5):
+    """Check, per world, the paper's claim that only the IT2 follower completes the task.
+
+    Parameters
+    ----------
+    recovery : pandas.DataFrame
+        Rows of :func:`failure_recovery` grouped by ``env`` and ``leader``, with a row for
+        ``"it2"`` and for each of ``t1`` in every world.
+    t1 : sequence of str
+        The type-1 controllers.
+    majority : float
+        A follower *completes the task* in a world when it did so in more than this share of
+        the runs whose leader failed, in [0, 1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per world (in order of appearance): ``<kind> share`` and ``<kind> n`` (runs
+        whose leader failed) per controller, ``ours`` (which followers complete the task:
+        "IT2 only", "IT2 and type-1", "type-1 only" or "none") and ``claim`` ("agree" when
+        ours is "IT2 only", the paper's Section 4.3 and Fig. 15, else "differs"). A world where
+        some controller's leader never failed has NaN shares and claim "n/a".
+
+    Raises
+    ------
+    ValueError
+        If a column or a controller's row is missing, or ``majority`` is out of range.
+
+    Examples
+    --------
+    >>> r = pd.DataFrame({"env": ["open"] * 3, "leader": ["t1-8", "t1-27", "it2"],
+    ...                   "leader_failed": [20, 20, 20], "completed_share": [0.9, 0.0, 1.0]})
+    >>> claim_only_it2(r)[["ours", "claim"]].values.tolist()
+    [['IT2 and type-1', 'differs']]
+    """
+    _require(recovery, "recovery", ("env", "leader", "leader_failed", "completed_share"))
+    if not (0.0 <= majority < 1.0):
+        raise ValueError(f"`majority` must be in [0, 1), got {majority!r}")
+    kinds = [*t1, "it2"]
+    table = recovery.set_index(["env", "leader"])
+    rows = {}
+    for env in dict.fromkeys(recovery["env"]):
+        missing = [k for k in kinds if (env, k) not in table.index]
+        if missing:
+            raise ValueError(f"`recovery` must have rows for {env!r} and {missing}, got none")
+        row = {}
+        for k in kinds:
+            row[f"{k} share"] = float(table.loc[(env, k), "completed_share"])
+            row[f"{k} n"] = int(table.loc[(env, k), "leader_failed"])
+        shares = [row[f"{k} share"] for k in kinds]
+        if any(np.isnan(shares)):
+            row["ours"], row["claim"] = "n/a", "n/a"
+        else:
+            it2 = row["it2 share"] > majority
+            type1 = any(row[f"{k} share"] > majority for k in t1)
+            row["ours"] = {(True, False): "IT2 only", (True, True): "IT2 and type-1",
+                           (False, True): "type-1 only"}.get((it2, type1), "none")  # fmt: skip
+            row["claim"] = "agree" if row["ours"] == "IT2 only" else "differs"
+        rows[env] = row
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("env")
+
+
+def disc_in_view(bearing, half_width, *, sensor=SensorModel()):
+    """Return whether any sensor ray points at a disc (range and occlusion aside).
+
+    Parameters
+    ----------
+    bearing, half_width : array_like
+        The disc's bearing and half-width from the observer's heading, rad
+        (:func:`disc_view`), broadcast against each other.
+    sensor : formation.sensors.SensorModel
+        The observer's sensors; every ray of :attr:`~formation.sensors.SensorModel.ray_angles`
+        counts.
+
+    Returns
+    -------
+    ndarray of bool
+        True where some ray's direction lies within ``half_width`` of ``bearing``.
+
+    Examples
+    --------
+    >>> disc_in_view(np.radians([0.0, -70.0, -76.0]), np.radians(30.0)).tolist()
+    [True, True, False]
+    """
+    rays = np.asarray(sensor.ray_angles, dtype=float)
+    b = np.asarray(bearing, dtype=float)[..., None]
+    h = np.asarray(half_width, dtype=float)[..., None]
+    return np.any(np.abs(wrap_angle(rays - b)) <= h, axis=-1)
+
+
+def disc_view(observer, other, *, radius=constants.ROBOT_RADIUS_PX):
+    """Return where another robot's disc lies as seen from a robot: gap, bearing, half-width.
+
+    Parameters
+    ----------
+    observer, other : (..., 3) array_like
+        Poses ``(x, y, theta)`` in px and rad, broadcast against each other.
+    radius : float
+        Both robots' radius, px (> 0).
+
+    Returns
+    -------
+    gap : ndarray
+        Rim-to-rim distance, px (0 at contact), shape ``broadcast(...)``.
+    bearing : ndarray
+        Direction of the other robot's centre from the observer's heading, rad, in
+        :math:`(-\\pi, \\pi]`, positive to the left.
+    half_width : ndarray
+        Half the angle the other disc spans seen from the observer's centre, rad.
+
+    Raises
+    ------
+    ValueError
+        If ``radius`` is not positive or a pose does not end in 3 components.
+
+    Notes
+    -----
+    With :math:`d` the distance between the centres, the gap is :math:`d - 2r`, the bearing
+    :math:`\\operatorname{atan2}(\\Delta y, \\Delta x) - \\theta` and the half-width
+    :math:`\\arcsin(r / d)` (the tangents from the observer's centre). A ray from the
+    observer at angle :math:`\\alpha` from its heading meets the disc exactly when
+    :math:`|\\alpha - \\text{bearing}| \\le` half-width, so a disc whose extent lies outside
+    every sensor ray is invisible however near it is.
+
+    Examples
+    --------
+    >>> gap, bearing, half = disc_view([0.0, 0.0, 0.0], [0.0, 70.0, 0.0], radius=17.5)
+    >>> float(gap), round(float(np.degrees(bearing))), round(float(np.degrees(half)), 1)
+    (35.0, 90, 14.5)
+    """
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"`radius` must be finite and positive, got {radius!r}")
+    a, b = np.asarray(observer, dtype=float), np.asarray(other, dtype=float)
+    for name, pose in (("observer", a), ("other", b)):
+        if pose.shape[-1:] != (3,):
+            raise ValueError(f"`{name}` must have shape (..., 3), got {pose.shape}")
+    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    d = np.hypot(dx, dy)
+    bearing = wrap_angle(np.arctan2(dy, dx) - a[..., 2])
+    half = np.arcsin(np.clip(radius / np.maximum(d, radius), 0.0, 1.0))
+    return d - 2.0 * radius, bearing, half
+
+
+def load_paper_table2():
+    """Return the paper's Table 2 as printed (``data/paper/table2.csv``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``environment`` (our world's name), ``paper_label``, ``controller``
+        (``"t1"`` or ``"it2"``), ``data_total`` (the paper's undefined "Data (total)"),
+        ``time_s`` ("Time (sec)") and ``failed`` (True where the paper prints "Fail in").
+
+    Examples
+    --------
+    >>> t = load_paper_table2()
+    >>> t.loc[t["environment"] == "circle", ["controller", "data_total", "failed"]].values.tolist()
+    [['t1', 1169, True], ['it2', 486, False]]
+    """
+    return pd.read_csv(data_path("paper", "table2.csv"), comment="#")
+
+
+def data_rates(table):
+    """Return each row's "data" per second, the check that rules out a fixed logging period.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Rows with ``data_total`` and ``time_s`` (s, > 0), such as :func:`load_paper_table2`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The table with ``data_per_s = data_total / time_s``.
+
+    Raises
+    ------
+    ValueError
+        If a column is missing or a time is not positive.
+
+    Notes
+    -----
+    Data logged at a fixed period :math:`T` number :math:`t / T` after :math:`t` seconds,
+    so every row of such a table has the same rate :math:`1 / T`. The paper's rows range from
+    2.6 to 18.3 per second (errata R7-1).
+
+    Examples
+    --------
+    >>> r = data_rates(load_paper_table2())
+    >>> r["data_per_s"].round(2).tolist()[:2]
+    [18.29, 4.35]
+    """
+    _require(table, "table", ("data_total", "time_s"))
+    time = table["time_s"].to_numpy(dtype=float)
+    if not np.all(time > 0):
+        raise ValueError(f"`table` times must be positive, got {time.tolist()}")
+    return table.assign(data_per_s=table["data_total"].to_numpy(dtype=float) / time)
+
+
+def table2_runs(summary, events):
+    """Reduce each run to Table 2's quantities: "data (total)", time, and whether it failed.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        One row per run, in run order: ``run``, ``env``, ``leader``, ``seed``, ``success``,
+        ``collisions``, ``data_total``, ``time_to_target_s``, ``takeover_time_s``
+        (:meth:`formation.experiments.Scenario.summary`).
+    events : pandas.DataFrame
+        The same runs' events (columns ``run``, ``t``, ``kind``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run: ``environment``, ``controller`` (the leader's kind; in Table 2 both
+        robots run the same controller), ``seed``, ``data_total`` (control cycles until the
+        run ended, errata R7-1), ``failed``, ``time_s`` and ``fail_time_s``,
+        ``follower_finished``.
+
+    Notes
+    -----
+    A run *fails* unless its leader reached the target without any robot crashing (the
+    paper's "Fail in 63.9" rows are the controllers that "crash the wall", Section 4.1). For
+    a run that did not fail, ``time_s`` is its time to the target; for one that did,
+    ``fail_time_s`` and ``time_s`` are the time of its first collision, or of its end when it
+    timed out without one. ``follower_finished`` marks failed runs that a follower still
+    completed after taking over (errata R7-3).
+
+    Raises
+    ------
+    ValueError
+        If a column is missing.
+
+    Examples
+    --------
+    >>> s = pd.DataFrame({"run": [0, 1], "env": ["open"] * 2, "leader": ["it2"] * 2,
+    ...                   "seed": [0, 1], "success": [True, True], "collisions": [0, 1],
+    ...                   "data_total": [504, 700], "time_to_target_s": [50.4, 70.0],
+    ...                   "takeover_time_s": [float("nan"), 40.0]})
+    >>> ev = pd.DataFrame({"run": [1], "t": [38.1], "kind": ["crash"]})
+    >>> table2_runs(s, ev)[["failed", "time_s", "follower_finished"]].values.tolist()
+    [[False, 50.4, False], [True, 38.1, True]]
+    """
+    _require(summary, "summary", ("run", "env", "leader", "seed", "success", "collisions",
+                                  "data_total", "time_to_target_s",
+                                  "takeover_time_s"))  # fmt: skip
+    _require(events, "events", ("run", "t", "kind"))
+    runs = summary["run"].to_numpy(dtype=int)
+    n = int(runs.max()) + 1 if len(runs) else 1
+    hit = first_collision_time(events, n)[runs]
+    ends = events[events["kind"].isin(_RUN_END_KINDS)].groupby("run")["t"].max()
+    end = ends.reindex(runs).to_numpy(dtype=float)
+    success = summary["success"].to_numpy(dtype=bool)
+    failed = ~(success & (summary["collisions"].to_numpy() == 0))
+    fail_time = np.where(failed, np.where(np.isnan(hit), end, hit), np.nan)
+    time = np.where(failed, fail_time, summary["time_to_target_s"].to_numpy(dtype=float))
+    return pd.DataFrame({
+        "environment": summary["env"].to_numpy(), "controller": summary["leader"].to_numpy(),
+        "seed": summary["seed"].to_numpy(), "data_total": summary["data_total"].to_numpy(),
+        "failed": failed, "time_s": time, "fail_time_s": fail_time,
+        "follower_finished": failed & success & summary["takeover_time_s"].notna().to_numpy(),
+    })  # fmt: skip
+
+
+def table2_ours(runs):
+    """Average :func:`table2_runs` per environment and controller.
+
+    Parameters
+    ----------
+    runs : pandas.DataFrame
+        Rows of :func:`table2_runs`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (environment, controller), in order of first appearance: ``n`` runs,
+        ``data_total`` (mean), ``fail_share``, ``time_s`` (mean time to the target of the
+        runs that did not fail, NaN if all failed), ``fail_time_s`` (mean failure time of
+        those that failed, NaN if none did) and ``follower_finished`` (runs).
+
+    Raises
+    ------
+    ValueError
+        If a column is missing.
+
+    Examples
+    --------
+    >>> runs = pd.DataFrame({"environment": ["open"] * 2, "controller": ["it2"] * 2,
+    ...                      "data_total": [500, 700], "failed": [False, True],
+    ...                      "time_s": [50.0, 38.0], "fail_time_s": [np.nan, 38.0],
+    ...                      "follower_finished": [False, True]})
+    >>> row = table2_ours(runs).iloc[0]
+    >>> int(row["n"]), float(row["fail_share"]), float(row["time_s"]), float(row["fail_time_s"])
+    (2, 0.5, 50.0, 38.0)
+    """
+    _require(runs, "runs", ("environment", "controller", "data_total", "failed", "time_s",
+                            "fail_time_s", "follower_finished"))  # fmt: skip
+    failed = runs["failed"].astype(bool)
+    table = runs.assign(
+        n=1,
+        ok_time=runs["time_s"].where(~failed),
+        fail_share=failed.astype(float),
+        follower_finished=runs["follower_finished"].astype(int),
+    )
+    out = table.groupby(["environment", "controller"], sort=False).agg(
+        n=("n", "sum"), data_total=("data_total", "mean"), fail_share=("fail_share", "mean"),
+        time_s=("ok_time", "mean"), fail_time_s=("fail_time_s", "mean"),
+        follower_finished=("follower_finished", "sum"),
+    )  # fmt: skip
+    return out.reset_index()
+
+
+def _who_fails(t1_failed, it2_failed):
+    return {(True, True): "both", (True, False): "T1", (False, True): "IT2"}.get(
+        (bool(t1_failed), bool(it2_failed)), "none"
+    )
+
+
+def _lower(t1, it2, *, neither="neither"):
+    """Which of two values is lower ("T1", "IT2", "equal"); NaN counts as infinite."""
+    t1 = np.inf if np.isnan(t1) else t1
+    it2 = np.inf if np.isnan(it2) else it2
+    if np.isinf(t1) and np.isinf(it2):
+        return neither
+    return "equal" if t1 == it2 else ("T1" if t1 < it2 else "IT2")
+
+
+def _time_cell(failed, time_s, fail_time_s):
+    return f"fail in {fail_time_s:.1f}" if failed else f"{time_s:.1f}"
+
+
+def _table2_pairs(paper, ours, *, t1, majority):
+    """Yield, per environment of ``paper`` in its order, its T1 and IT2 rows and ours."""
+    _require(paper, "paper", ("environment", "controller", "data_total", "time_s", "failed"))
+    _require(ours, "ours", ("environment", "controller", "data_total", "fail_share", "time_s",
+                            "fail_time_s"))  # fmt: skip
+    if not (0.0 <= majority < 1.0):
+        raise ValueError(f"`majority` must be in [0, 1), got {majority!r}")
+    mine = ours.set_index(["environment", "controller"])
+    theirs = paper.set_index(["environment", "controller"])
+    for env in dict.fromkeys(paper["environment"]):
+        missing = [c for c in (t1, "it2") if (env, c) not in mine.index]
+        if missing:
+            raise ValueError(f"`ours` must have rows for {env!r} and {missing}, got none")
+        yield (
+            env,
+            (theirs.loc[(env, "t1")], theirs.loc[(env, "it2")]),
+            (mine.loc[(env, t1)], mine.loc[(env, "it2")]),
+        )
+
+
+def table2_comparison(paper, ours, *, t1="t1-8", majority=0.5):
+    """Put our Table 2 beside the paper's, with agree/differs per comparable cell.
+
+    Parameters
+    ----------
+    paper : pandas.DataFrame
+        The paper's table (:func:`load_paper_table2`).
+    ours : pandas.DataFrame
+        Our table (:func:`table2_ours`), with a row per environment for ``t1`` and ``"it2"``.
+    t1 : str
+        Which of our type-1 controllers stands for the paper's "T1FLC" (errata R7-2).
+    majority : float
+        A controller *fails* in our table when more than this share of its runs failed
+        (with one run: when it failed), in [0, 1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per environment of ``paper``, in its order, indexed by environment:
+
+        - ``data T1``, ``data IT2``: paper's, ours (mean), side by side;
+        - ``time T1``, ``time IT2``: "111.7" or "fail in 63.9", paper's and ours (ours: the
+          mean time to the target, or the mean failure time when the controller fails);
+        - ``fail share T1 ours``, ``fail share IT2 ours``;
+        - ``who fails`` ("T1", "IT2", "both", "none"), ``fewer data`` and ``faster``
+          ("T1", "IT2", "equal"; a failing controller never arrives, so "neither" when
+          both fail), each as ``<name> paper``, ``<name> ours`` and ``<name>`` = "agree" or
+          "differs".
+
+    Raises
+    ------
+    ValueError
+        If a column is missing, ``majority`` is out of range, or ``ours`` lacks a row the
+        paper has.
+
+    Examples
+    --------
+    >>> paper = load_paper_table2()
+    >>> paper = paper[paper["environment"] == "circle"]
+    >>> ours = pd.DataFrame({"environment": ["circle"] * 2, "controller": ["t1-8", "it2"],
+    ...                      "n": [1, 1], "data_total": [2093.0, 1983.0],
+    ...                      "fail_share": [0.0, 0.0], "time_s": [209.3, 198.3],
+    ...                      "fail_time_s": [np.nan, np.nan], "follower_finished": [0, 0]})
+    >>> row = table2_comparison(paper, ours).loc["circle"]
+    >>> row[["who fails paper", "who fails ours", "who fails", "faster"]].tolist()
+    ['T1', 'none', 'differs', 'agree']
+    """
+    rows = {}
+    for env, (p1, p2), (o1, o2) in _table2_pairs(paper, ours, t1=t1, majority=majority):
+        f1, f2 = o1["fail_share"] > majority, o2["fail_share"] > majority
+        cells = {
+            "data T1 paper": int(p1["data_total"]), "data T1 ours": round(o1["data_total"]),
+            "data IT2 paper": int(p2["data_total"]), "data IT2 ours": round(o2["data_total"]),
+            "time T1 paper": _time_cell(p1["failed"], p1["time_s"], p1["time_s"]),
+            "time T1 ours": _time_cell(f1, o1["time_s"], o1["fail_time_s"]),
+            "time IT2 paper": _time_cell(p2["failed"], p2["time_s"], p2["time_s"]),
+            "time IT2 ours": _time_cell(f2, o2["time_s"], o2["fail_time_s"]),
+            "fail share T1 ours": float(o1["fail_share"]),
+            "fail share IT2 ours": float(o2["fail_share"]),
+            "who fails paper": _who_fails(p1["failed"], p2["failed"]),
+            "who fails ours": _who_fails(f1, f2),
+            "fewer data paper": _lower(float(p1["data_total"]), float(p2["data_total"])),
+            "fewer data ours": _lower(float(o1["data_total"]), float(o2["data_total"])),
+            "faster paper": _lower(np.nan if p1["failed"] else float(p1["time_s"]),
+                                   np.nan if p2["failed"] else float(p2["time_s"])),
+            "faster ours": _lower(np.nan if f1 else float(o1["time_s"]),
+                                  np.nan if f2 else float(o2["time_s"])),
+        }  # fmt: skip
+        for name in ("who fails", "fewer data", "faster"):
+            same = cells[f"{name} paper"] == cells[f"{name} ours"]
+            cells[name] = "agree" if same else "differs"
+        rows[env] = cells
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("environment")
+
+
+def table2_ratios(paper, ours, *, t1="t1-8", majority=0.5):
+    """Return Table 2's IT2 / type-1 ratios, the paper's beside ours, per environment.
+
+    Parameters
+    ----------
+    paper, ours, t1, majority
+        As in :func:`table2_comparison`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by environment in the paper's order: ``data paper``, ``data ours`` (IT2's
+        "data (total)" over type-1's) and ``time paper``, ``time ours`` (IT2's time to the
+        target over type-1's; NaN where either controller fails, since a failure time is no
+        time to the target).
+
+    Raises
+    ------
+    ValueError
+        If a column is missing, ``majority`` is out of range, or ``ours`` lacks a row the
+        paper has.
+
+    Notes
+    -----
+    A ratio below 1 means IT2 needs less: :math:`r = q_{IT2} / q_{T1}` for ``q`` the data
+    or the time. The paper's own data ratios run from 0.38 (six obstacles) to 0.85 (oval).
+
+    Examples
+    --------
+    >>> paper = load_paper_table2()
+    >>> paper = paper[paper["environment"] == "six-obstacles"]
+    >>> ours = pd.DataFrame({"environment": ["six-obstacles"] * 2, "controller": ["t1-8", "it2"],
+    ...                      "data_total": [1000.0, 500.0], "fail_share": [0.0, 0.0],
+    ...                      "time_s": [100.0, 50.0], "fail_time_s": [np.nan, np.nan]})
+    >>> table2_ratios(paper, ours).round(2).values.tolist()
+    [[0.38, 0.5, 2.5, 0.5]]
+    """
+    rows = {}
+    for env, (p1, p2), (o1, o2) in _table2_pairs(paper, ours, t1=t1, majority=majority):
+        ours_failed = o1["fail_share"] > majority or o2["fail_share"] > majority
+        rows[env] = {
+            "data paper": float(p2["data_total"]) / float(p1["data_total"]),
+            "data ours": float(o2["data_total"]) / float(o1["data_total"]),
+            "time paper": np.nan if p1["failed"] or p2["failed"]
+            else float(p2["time_s"]) / float(p1["time_s"]),
+            "time ours": np.nan if ours_failed else float(o2["time_s"]) / float(o1["time_s"]),
+        }  # fmt: skip
+    return pd.DataFrame.from_dict(rows, orient="index").rename_axis("environment")

@@ -1,12 +1,15 @@
-"""Tests of formation.experiments: batches across worlds, per-robot tables, the paper's claims."""
+"""Tests of formation.experiments: mixed-world scenarios, batches across worlds, per-robot
+tables, the paper's claims."""
 
 from dataclasses import replace
 
+import matplotlib.pyplot as plt
 import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
 
 from formation.experiments import ROLE_COLUMNS, paper_claims, run_batch, run_scenario, run_table
+from formation.plotting import plot_run
 from formation.sim import Formation, SimConfig
 from formation.world import load_world
 
@@ -98,3 +101,53 @@ def test_run_scenario_column_is_the_world_column():
 def test_run_scenario_rejects_bad_shapes(kwargs, match):
     with pytest.raises(ValueError, match=match):
         run_scenario("open", leader="it2", follower="it2", **kwargs)
+
+
+KW = dict(leader="it2", follower="it2", config=SHORT, sensor_noise=2.0, actuator_noise=0.05)
+
+
+def test_run_scenario_several_worlds_equals_one_batch_per_world():
+    # The simulator draws each run's noise from its own seed, so a run is the same in a
+    # mixed batch as alone (the simulator's contract); the summary names each run's world.
+    envs, seeds = ["open", "circle", "open"], [3, 4, 5]
+    mixed = run_scenario(envs, seeds=seeds, record=False, **KW).summary()
+    alone = pd.concat([run_scenario(e, seeds=[s], record=False, **KW).summary()
+                       for e, s in zip(envs, seeds, strict=True)])  # fmt: skip
+    assert mixed["env"].tolist() == envs
+    cols = ["env", "seed", "steps", "path_length_px", "min_clearance_px", "formation_rmse_px"]
+    pd.testing.assert_frame_equal(mixed[cols].reset_index(drop=True),
+                                  alone[cols].reset_index(drop=True))  # fmt: skip
+
+
+def test_run_scenario_loads_a_repeated_name_once():
+    sc = run_scenario(["open", "open", load_world("circle")], seeds=[0, 1, 2], record=False, **KW)
+    assert sc.worlds[0] is sc.worlds[1] and sc.worlds[2].name == "circle"
+    assert sc.run_world(2) is sc.worlds[2] and sc.world is sc.worlds[0]
+
+
+def test_run_scenario_one_world_keeps_no_per_run_list():
+    sc = run_scenario("open", seeds=[0, 1], record=False, **KW)
+    assert sc.worlds == () and sc.run_world(1) is sc.world
+
+
+def test_run_scenario_rejects_a_world_count_unlike_the_seeds():
+    with pytest.raises(ValueError, match=r"`env` must hold one world per seed \(2\), got 3"):
+        run_scenario(["open"] * 3, seeds=[0, 1], **KW)
+
+
+def test_plot_run_draws_the_world_of_the_run():
+    sc = run_scenario(["open", "circle"], seeds=[0, 0], config=SimConfig(t_max=2.0),
+                      leader="it2", follower="it2")  # fmt: skip
+    _, (a, b) = plt.subplots(1, 2)
+    plot_run(sc, run=0, ax=a, legend=False)
+    plot_run(sc, run=1, ax=b, legend=False)
+    # The circle world has obstacles the open world does not.
+    assert len(b.patches) - len(a.patches) == len(load_world("circle").circles)
+    plt.close("all")
+
+
+def test_run_scenario_rejects_worlds_of_different_formations():
+    w = load_world("open")
+    wider = replace(w, name="open-wider", formation=replace(w.formation, a_d=80.0))
+    with pytest.raises(ValueError, match=r"`env`'s worlds must share their formation"):
+        run_scenario([w, wider], seeds=[0, 1], **KW)

@@ -5,6 +5,7 @@ function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 """
 
 from formation.plotting.animation import animate_run, animation_html, frame_samples
+from formation.plotting.failure import OUTCOME_COLOURS, plot_disc_view, plot_failure_outcomes
 from formation.plotting.formations import plot_formation
 from formation.plotting.fuzzy import (
     block_diagram_stages,
@@ -26,6 +27,7 @@ from formation.plotting.world import (
 
 __all__: list[str] = [
     "EVENT_MARKERS",
+    "OUTCOME_COLOURS",
     "animate_run",
     "animation_html",
     "block_diagram_stages",
@@ -38,6 +40,8 @@ __all__: list[str] = [
     "frame_samples",
     "plot_block_diagram",
     "plot_control_surface",
+    "plot_disc_view",
+    "plot_failure_outcomes",
     "plot_firing_boxes",
     "plot_formation",
     "plot_formation_geometry",
