@@ -192,8 +192,29 @@ def _robot_hits(xt, yt, present_t, dx, dy, radius):
 def _ranges(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
     """Noise-free readings (R, N, K) from compiled geometry (see :func:`read_ranges`).
 
+    The compiled kernel of :mod:`formation._sense_kernel`, bit for bit :func:`_ranges_numpy`
+    (segments and circles in float32). ``cos_sin`` may pass ``(cos(theta), sin(theta))``
+    already computed by the caller.
+    """
+    from formation._sense_kernel import sense  # numba: imported on first use only
+
+    c, s = (np.cos(theta), np.sin(theta)) if cos_sin is None else cos_sin
+    rays, index = sensor.distinct_rays
+    beams = index.reshape(len(sensor.angles), sensor.rays_per_beam)
+    k = geometry.kernel
+    n_runs, n = xy.shape[:2]
+    out = np.empty((n, len(sensor.angles), n_runs))
+    t = lambda a: np.ascontiguousarray(a.T)  # noqa: E731  (runs last)
+    sense(t(xy[..., 0]), t(xy[..., 1]), t(c), t(s), t(present), np.cos(rays), np.sin(rays),
+          beams, float(radius), float(sensor.max_range), k.ox, k.oy, k.box, k.seg, k.circ,
+          out)  # fmt: skip
+    return out.transpose(2, 0, 1)
+
+
+def _ranges_numpy(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
+    """:func:`_ranges` in numpy: the reference the compiled kernel is tested against.
+
     The segment search runs in float32 (``formation.world._cast`` with ``fast=True``).
-    ``cos_sin`` may pass ``(cos(theta), sin(theta))`` already computed by the caller.
     """
     # Directions (N, K, R): the heading's cos and sin, rotated by each sensor's angle.
     c, s = (np.cos(theta), np.sin(theta)) if cos_sin is None else cos_sin

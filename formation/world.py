@@ -760,6 +760,22 @@ def disc_clearance(world: World, xy, *, radius=constants.ROBOT_RADIUS_PX):
 
 
 @dataclass(frozen=True, eq=False)
+class _KernelGeometry:
+    """Geometry arrays for :func:`formation._sense_kernel.sense` (``W`` worlds: 1 or R).
+
+    ``ox, oy`` (W,) the area's centre; ``box`` (4, W) float64 ``xmin, xmax, ymin, ymax``;
+    ``seg`` (5, S, W) float32 ``ax, ay, ex, ey, cross(a, e)`` and ``circ`` (3, C, W) float32
+    ``cx, cy, r``, both relative to the centre (as :attr:`_Geometry.fast`).
+    """
+
+    ox: np.ndarray
+    oy: np.ndarray
+    box: np.ndarray
+    seg: np.ndarray
+    circ: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
 class _Geometry:
     """Primitive arrays of one or several stacked worlds, laid out for the casting kernels.
 
@@ -800,6 +816,20 @@ class _Geometry:
         return (ox, oy, ax.astype(f), ay.astype(f), ex.astype(f), ey.astype(f),
                 (ax * ey - ay * ex).astype(f), (self.cx - ox).astype(f),
                 (self.cy - oy).astype(f), self.cr.astype(f))  # fmt: skip
+
+    @cached_property
+    def kernel(self):
+        """:attr:`fast`'s arrays packed for the compiled sensing kernel
+        (:func:`formation._sense_kernel.sense`): contiguous, worlds last."""
+        ox, oy, ax, ay, ex, ey, axe, cx, cy, cr = self.fast
+        flat = lambda a: a.reshape(a.shape[0], a.shape[-1])  # noqa: E731  (P, 1, Rw) -> (P, Rw)
+        return _KernelGeometry(
+            ox=np.ascontiguousarray(ox.reshape(-1)),
+            oy=np.ascontiguousarray(oy.reshape(-1)),
+            box=np.concatenate([self.xmin, self.xmax, self.ymin, self.ymax]),
+            seg=np.ascontiguousarray(np.stack([flat(a) for a in (ax, ay, ex, ey, axe)])),
+            circ=np.ascontiguousarray(np.stack([flat(a) for a in (cx, cy, cr)])),
+        )
 
     def lift(self, ndim):
         """The same geometry with primitive arrays shaped (P, 1, ..., 1, Rw), ndim + 1 axes."""

@@ -184,3 +184,57 @@ def test_read_ranges_front_sensor_sees_a_circle():
     w = parse_world(doc)
     got = read_ranges(w, [[60.0, 100.0, 0.0]])[0]
     assert_allclose(got[1], 200 - 20 - 60 - R)
+
+
+# --- the compiled sensing kernel against its numpy reference ------------------------------
+
+
+def _scenes(world, rng, n_runs, n_robots):
+    # Robots anywhere in the area (overlaps included: the kernel does not care), some absent,
+    # plus rays started exactly at segment vertices and pointing along axes (grazing cases).
+    xy = rng.uniform([0.0, 0.0], world.size, size=(n_runs, n_robots, 2))
+    vertices = world.interior_segments.reshape(-1, 2)
+    if len(vertices):
+        pick = rng.integers(0, len(vertices), size=n_runs)
+        xy[:, 0] = vertices[pick]
+    theta = rng.uniform(-np.pi, np.pi, size=(n_runs, n_robots))
+    theta[: n_runs // 4, 0] = rng.choice([0.0, np.pi / 2, -np.pi / 2, np.pi], n_runs // 4)
+    present = rng.random((n_runs, n_robots)) < 0.8
+    return xy, theta, present
+
+
+@pytest.mark.parametrize("sensor", [SensorModel(), RAY, SensorModel(beam_width=0.8,
+                         rays_per_beam=5, angles=(0.9, 0.2, -0.5, -1.4))],
+                         ids=["beams", "rays", "four-wide-beams"])  # fmt: skip
+@pytest.mark.parametrize("name", ["six-obstacles", "complex", "oval", "open", "circle"])
+@pytest.mark.parametrize("n_robots", [1, 2, 3])
+def test_ranges_kernel_equals_numpy_bit_for_bit(name, n_robots, sensor, rng):
+    # The compiled kernel repeats the numpy path's every operation in the same order and
+    # precision: the readings must be equal, not close.
+    from formation.sensors import _ranges, _ranges_numpy
+    from formation.world import _compile
+
+    w = load_world(name)
+    xy, theta, present = _scenes(w, rng, 300, n_robots)
+    g = _compile([w])
+    fast = _ranges(g, xy, theta, present, sensor=sensor, radius=R)
+    slow = _ranges_numpy(g, xy, theta, present, sensor=sensor, radius=R)
+    assert fast.shape == slow.shape == (300, n_robots, len(sensor.angles))
+    np.testing.assert_array_equal(fast, slow)
+
+
+def test_ranges_kernel_equals_numpy_with_one_world_per_run(rng):
+    from formation.sensors import _ranges, _ranges_numpy
+    from formation.world import _compile, jitter_world
+
+    base = load_world("six-obstacles")
+    worlds = [jitter_world(base, np.random.default_rng(s), obstacle_px=15.0) for s in range(40)]
+    worlds[3] = load_world("complex")  # more primitives than the others: padding is used
+    xy, theta, present = _scenes(base, rng, 40, 2)
+    g = _compile(worlds)
+    for sel in (slice(None), np.array([0, 3, 7])):  # the simulator also senses subsets
+        gs = g.take(sel)
+        fast = _ranges(gs, xy[sel], theta[sel], present[sel], sensor=SensorModel(), radius=R)
+        slow = _ranges_numpy(gs, xy[sel], theta[sel], present[sel], sensor=SensorModel(),
+                             radius=R)  # fmt: skip
+        np.testing.assert_array_equal(fast, slow)
