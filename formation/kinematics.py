@@ -125,7 +125,11 @@ def wrap_angle(angle):
     >>> wrap_angle([0.0, 3 * np.pi / 2, -np.pi, np.pi])
     array([ 0.        , -1.57079633,  3.14159265,  3.14159265])
     """
-    angle = np.asarray(angle, dtype=float)
+    return _wrap(np.asarray(angle, dtype=float))
+
+
+def _wrap(angle):
+    """:func:`wrap_angle` of a float array (no conversion)."""
     return np.pi - np.mod(np.pi - angle, 2.0 * np.pi)
 
 
@@ -227,12 +231,17 @@ def unicycle_step(pose, *, v, omega, dt):
     v = np.asarray(v, dtype=float)
     omega = np.asarray(omega, dtype=float)
     _batch_shape({"pose": pose.shape[:-1], "v": v.shape, "omega": omega.shape, "dt": dt.shape})
+    return _unicycle_step(pose, v, omega, dt)
+
+
+def _unicycle_step(pose, v, omega, dt):
+    """:func:`unicycle_step` on float arrays already checked (the simulator's hot loop)."""
     x, y, theta = pose[..., 0], pose[..., 1], pose[..., 2]
     half_turn = 0.5 * omega * dt
     chord = v * dt * np.sinc(half_turn / np.pi)  # np.sinc(u) = sin(pi u) / (pi u)
     heading = theta + half_turn
     return np.stack(
-        [x + chord * np.cos(heading), y + chord * np.sin(heading), wrap_angle(theta + omega * dt)],
+        [x + chord * np.cos(heading), y + chord * np.sin(heading), _wrap(theta + omega * dt)],
         axis=-1,
     )
 
@@ -379,10 +388,24 @@ def separation_bearing(leader_pose, follower_pose, *, b):
     (40.0, 3.141592653589793)
     """
     leader_pose = _pose("leader_pose", leader_pose)
+    follower_pose = _pose("follower_pose", follower_pose)
+    b = _at_least("b", _finite("b", b), 0.0, strict=False)
+    _batch_shape(
+        {
+            "leader_pose": leader_pose.shape[:-1],
+            "follower_pose": follower_pose.shape[:-1],
+            "b": b.shape,
+        }
+    )
+    return _separation_bearing(leader_pose, follower_pose, b)
+
+
+def _separation_bearing(leader_pose, follower_pose, b):
+    """:func:`separation_bearing` of float arrays already checked (no validation)."""
     # (-a_mnx, -a_mny): from the leader's centre to the follower's offset point.
-    d = -relative_offset(leader_pose, follower_pose, b=b)
+    d = -_relative_offset(leader_pose, follower_pose, b)
     a = np.hypot(d[..., 0], d[..., 1])
-    phi = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - leader_pose[..., 2])
+    phi = _wrap(np.arctan2(d[..., 1], d[..., 0]) - leader_pose[..., 2])
     return a, phi
 
 
@@ -543,6 +566,11 @@ def relative_offset(leader_pose, follower_pose, *, b):
             "b": b.shape,
         }
     )
+    return _relative_offset(leader_pose, follower_pose, b)
+
+
+def _relative_offset(leader_pose, follower_pose, b):
+    """:func:`relative_offset` of float arrays already checked (no validation)."""
     offset = follower_pose[..., :2] + b[..., None] * _unit(follower_pose[..., 2])
     return leader_pose[..., :2] - offset
 
@@ -751,10 +779,15 @@ def follower_error(*, a, phi, a_d, phi_d, theta_m, theta_n):
             "phi_d": _finite("phi_d", phi_d),
         }
     )
+    return _follower_error(a, phi, a_d, phi_d, theta_m, theta_n)
+
+
+def _follower_error(a, phi, a_d, phi_d, theta_m, theta_n):
+    """:func:`follower_error` of float arrays already checked and broadcast together."""
     rel = theta_m - theta_n
     # Eq. 16, second form: R(theta_n)^T e(alpha) = e(alpha - theta_n).
     e_xy = a_d[..., None] * _unit(phi_d + rel) - a[..., None] * _unit(phi + rel)
-    return np.concatenate([e_xy, wrap_angle(rel)[..., None]], axis=-1)
+    return np.concatenate([e_xy, _wrap(rel)[..., None]], axis=-1)
 
 
 # --- a textbook follower: Desai, Ostrowski and Kumar's l-psi control ---------------------------

@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from formation import constants
-from formation.kinematics import unicycle_step, wrap_angle
+from formation.kinematics import _unicycle_step, wrap_angle
 from formation.sensors import SENSOR_NAMES, SensorModel, _ranges, corrupt_ranges
 from formation.world import (
     World,
@@ -668,11 +668,17 @@ class _Table:
 
     def lookup(self, tables, x, y):
         """Distance at the node nearest each point (x, y) of shape (L, N); ``tables`` (L,)
-        picks the world of each row."""
+        picks the world of each row (None: there is one world)."""
         inv = 1.0 / _TABLE_STEP_PX
-        ix = np.clip(np.rint(x * inv), 0, self.nx - 1).astype(np.intp)
-        iy = np.clip(np.rint(y * inv), 0, self.ny - 1).astype(np.intp)
-        base = (tables * (self.ny * self.nx))[:, None] + iy * self.nx + ix
+        ix, iy = np.rint(x * inv), np.rint(y * inv)
+        # clip to the grid, in place (np.clip's Python wrapper costs more than the work)
+        np.minimum(np.maximum(ix, 0, out=ix), self.nx - 1, out=ix)
+        np.minimum(np.maximum(iy, 0, out=iy), self.ny - 1, out=iy)
+        iy *= self.nx
+        iy += ix  # exact: node indices stay far below 2**53
+        base = iy.astype(np.intp)
+        if tables is not None:
+            base += (tables * (self.ny * self.nx))[:, None]
         return np.take(self.values, base)
 
 
@@ -714,6 +720,19 @@ def _as_worlds(world_or_worlds, n_runs):
     if len(sizes) != 1:
         raise ValueError(f"`world_or_worlds` must all have the same size, got {sorted(sizes)}")
     return worlds
+
+
+def _command(ctrl, obs, state, used, role):
+    """Call a controller and check its commands' shapes.
+
+    A controller with a ``masked(obs, state, used)`` method is called through it: ``used``
+    marks the robots whose command will be applied (those of the controller's role), so it
+    may skip the others (see :func:`simulate`).
+    """
+    masked = getattr(ctrl, "masked", None)
+    v, omega, state = ctrl(obs, state) if masked is None else masked(obs, state, used)
+    v, omega = _check_commands(v, omega, used.shape, role)
+    return v, omega, state
 
 
 def _check_commands(v, omega, shape, role):
@@ -1018,9 +1037,10 @@ class _Simulation:
             ranges, valid = corrupt_ranges(true, gauss, uniform, sensor=cfg.sensor)
         else:
             ranges, valid = true, np.ones(true.shape, dtype=bool)
-        absent = ~present
-        ranges[absent] = cfg.sensor.max_range
-        valid &= ~absent[..., None]
+        if not present.all():
+            absent = ~present
+            ranges[absent] = cfg.sensor.max_range
+            valid &= ~absent[..., None]
         return ranges, valid
 
     def _observation(self, t):
@@ -1048,7 +1068,7 @@ class _Simulation:
                 f"the supervisor must return `roles` and `leader_index` of shape {shape}, "
                 f"got {roles.shape} and {lidx.shape}"
             )
-        if not np.isin(roles, (Role.LEADER, Role.FOLLOWER)).all():
+        if not ((roles == Role.LEADER) | (roles == Role.FOLLOWER)).all():
             raise ValueError(f"the supervisor's `roles` must be 0 or 1, got {np.unique(roles)}")
         if ((lidx < -1) | (lidx >= self.N) | (lidx == np.arange(self.N))).any():
             raise ValueError(
@@ -1056,6 +1076,8 @@ class _Simulation:
                 f"got {np.unique(lidx)}"
             )
         changed = roles != self.roles
+        if not changed.any() and np.array_equal(lidx, self.lidx):
+            return state, False  # nothing to do: the observation still holds
         for li, i in zip(*np.nonzero(changed), strict=True):
             old, new = Role(self.roles[li, i]).name, Role(roles[li, i]).name
             self._event(li, t, i, "role-change", f"{old} -> {new}")
@@ -1065,7 +1087,7 @@ class _Simulation:
                     self.out["takeover_t"][r] = t
         self.roles = roles.astype(self.roles.dtype)
         self.lidx = lidx.astype(self.lidx.dtype)
-        return state
+        return state, True
 
     def _fail_leaders(self, t):
         mode = self.cfg.leader_failure
@@ -1082,7 +1104,7 @@ class _Simulation:
     def _move(self, v, omega, t):
         cfg, rad, n = self.cfg, self.cfg.robot_radius, self.N
         p0 = self.pose
-        new = unicycle_step(p0, v=v, omega=omega, dt=cfg.dt)
+        new = _unicycle_step(p0, v, omega, cfg.dt)  # checked inputs: no validation
         mx, my = new[..., 0] - p0[..., 0], new[..., 1] - p0[..., 1]
         length = np.hypot(mx, my)
 
@@ -1169,10 +1191,14 @@ class _Simulation:
         x, y, th = pose[..., 0], pose[..., 1], pose[..., 2]
         cos_th, sin_th = np.cos(th), np.sin(th)
         self.cos_sin = (cos_th, sin_th)  # reused by the next sensing, at these poses
-        d = self.table.lookup(self.tix[self.run], x, y)
+        d = self.table.lookup(None if self.shared else self.tix[self.run], x, y)
         self.d_table = d  # the next step's broad phase starts from these poses
         d = d.copy()
-        near = d - self.table.error < _EXACT_CLEARANCE_BAND_PX + rad
+        lower = d - self.table.error  # a lower bound of the exact distance
+        near = lower < _EXACT_CLEARANCE_BAND_PX + rad
+        # Exact distances serve min_clear only: skip those whose lower bound cannot lower it
+        # (the 1e-6 px margin covers the round-off of both distances).
+        near &= lower - rad <= self.min_clear[:, None] + 1e-6
         if moved is not None:
             near &= moved  # a robot that did not move keeps its clearance
             d[~moved] = np.inf
@@ -1299,15 +1325,13 @@ class _Simulation:
             self.ranges, self.valid = self._sense(k)
             obs = self._observation(t)
             if self.supervisor is not None:
-                s_state = self._apply_supervisor(obs, t, s_state)
-                obs = self._observation(t)
+                s_state, changed = self._apply_supervisor(obs, t, s_state)
+                if changed:
+                    obs = self._observation(t)
             self._sample_readings()
-            shape = (len(self.run), self.N)
-            vl, wl, l_state = self.leader(obs, l_state)
-            vf, wf, f_state = self.follower(obs, f_state)
-            vl, wl = _check_commands(vl, wl, shape, "leader")
-            vf, wf = _check_commands(vf, wf, shape, "follower")
             lead = self.roles == Role.LEADER
+            vl, wl, l_state = _command(self.leader, obs, l_state, lead, "leader")
+            vf, wf, f_state = _command(self.follower, obs, f_state, ~lead, "follower")
             v_cmd, w_cmd = np.where(lead, vl, vf), np.where(lead, wl, wf)
             bad_v, bad_w = ~np.isfinite(v_cmd), ~np.isfinite(w_cmd)
             if bad_v.any() or bad_w.any():

@@ -14,10 +14,12 @@ References
 
 import math
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
 from formation import constants
+from formation.fuzzy.systems import IT2System, T1System
 from formation.kinematics import wrap_angle
 from formation.sensors import SensorModel
 
@@ -177,7 +179,12 @@ class Arbitration:
 
     def goal_weight(self, ranges):
         """Return the goal's weight in [0, 1] for readings ``(..., 3)``, shape ``(...)``."""
-        nearest = np.min(np.asarray(ranges, dtype=float), axis=-1)
+        ranges = np.asarray(ranges, dtype=float)
+        # The nearest reading, sensor by sensor: exact, and quicker than np.min over the short
+        # last axis of a batch.
+        nearest = ranges[..., 0].copy()
+        for k in range(1, ranges.shape[-1]):
+            np.minimum(nearest, ranges[..., k], out=nearest)
         return np.clip((nearest - self.near_px) / (self.clear_px - self.near_px), 0.0, 1.0)
 
 
@@ -268,3 +275,74 @@ def leader_ranges(
     hit = (miss2 <= radius**2) & (along > 0) & np.asarray(visible, dtype=bool)[..., None]
     t = np.where(hit, np.maximum(t - radius, 0.0), np.inf)
     return t.reshape(*t.shape[:-1], len(sensor.angles), sensor.rays_per_beam).min(axis=-1)
+
+
+def _leader_ranges(pose, leader_pose, visible, *, sensor, radius=constants.ROBOT_RADIUS_PX):
+    """:func:`leader_ranges` of float arrays, bit for bit, without short-axis reductions.
+
+    numpy's sums and minima over a last axis of length 2 or 3 cost several times the
+    arithmetic on a batch; here ``x``/``y`` are separate arrays (``np.sum`` of two terms is
+    their plain sum) and the beam minimum is taken ray by ray (exact in any order).
+    """
+    rel_x = (leader_pose[..., 0] - pose[..., 0])[..., None]
+    rel_y = (leader_pose[..., 1] - pose[..., 1])[..., None]
+    rays = pose[..., 2, None] + np.asarray(sensor.ray_angles)
+    along = rel_x * np.cos(rays) + rel_y * np.sin(rays)
+    miss2 = (rel_x * rel_x + rel_y * rel_y) - along**2
+    with np.errstate(invalid="ignore"):
+        t = along - np.sqrt(radius**2 - miss2)
+    hit = (miss2 <= radius**2) & (along > 0) & visible[..., None]
+    t = np.where(hit, np.maximum(t - radius, 0.0), np.inf)
+    n = sensor.rays_per_beam
+    beams = t[..., ::n].copy()
+    for k in range(1, n):
+        np.minimum(beams, t[..., k::n], out=beams)
+    return beams
+
+
+# --- the simulator's fast path: computing only the robots whose command is used ------------
+
+
+def _rows(obs, used, names):
+    """The robots ``used`` of an observation, as an observation-like namespace.
+
+    Each (R, N, ...) array named in ``names`` is gathered to (n, ...), row ``j`` being robot
+    ``robots[j]`` of run ``runs[j]`` with ``runs, robots = np.nonzero(used)``; ``target``
+    (one per run) is gathered likewise to (n, 2). Every function of the controllers works
+    elementwise over robots, so on these rows it gives the values it gives them in the batch.
+    """
+    runs, robots = np.nonzero(used)
+    rows = {name: getattr(obs, name)[runs, robots] for name in names if name != "target"}
+    if "target" in names:
+        rows["target"] = obs.target[runs]
+    return SimpleNamespace(**rows)
+
+
+def _rows_safe(*systems):
+    """Whether :func:`_infer_rows` gives every system's batch results (our systems' centre of
+    sets paths; the type-1 centroid defuzzifier and foreign systems are not checked)."""
+    return all(
+        isinstance(s, IT2System) or (isinstance(s, T1System) and s.defuzzifier == "cos")
+        for s in systems
+    )
+
+
+def _infer_rows(flc, x, n_robots):
+    """``flc.infer`` of rows ``x`` (n, k) gathered from an (R, N, k) batch, bit for bit as
+    the batch gives them.
+
+    The systems' matrix products run in OpenBLAS's gemm when the batch holds two or more
+    robots and in its gemv with one, whose rounding differs
+    (:func:`formation.fuzzy.systems._rows_matmul`): one robot's rows are stacked as (n, 1, k)
+    matrices, so gemv again, and a single row of a larger batch is doubled, so gemm.
+    """
+    if n_robots == 1:
+        return flc.infer(x[:, None], out_of_domain="clip")[:, 0]
+    if len(x) == 1:
+        return flc.infer(np.concatenate([x, x]), out_of_domain="clip")[:1]
+    return flc.infer(x, out_of_domain="clip")
+
+
+def _infer_batch(flc, x):
+    """``flc.infer`` of a whole batch, inputs beyond the domains clipped to them."""
+    return flc.infer(x, out_of_domain="clip")

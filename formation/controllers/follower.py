@@ -37,14 +37,24 @@ from formation._data import data_path
 from formation.controllers.common import (
     Arbitration,
     OutputScaling,
+    _infer_batch,
+    _infer_rows,
+    _leader_ranges,
+    _rows,
+    _rows_safe,
     hold_dropped,
-    leader_ranges,
 )
 from formation.controllers.leader import avoidance_error, turn_side
 from formation.controllers.pid import PIDGains, pid_init, pid_step
 from formation.fuzzy.paper import build_system, paper_parameters
 from formation.fuzzy.systems import RuleTable
-from formation.kinematics import dok_control, follower_error, separation_bearing
+from formation.kinematics import (
+    _follower_error,
+    _separation_bearing,
+    dok_control,
+    follower_error,
+    separation_bearing,
+)
 from formation.sensors import SensorModel
 from formation.sim import Role
 
@@ -164,6 +174,13 @@ def formation_errors(obs):
     return np.where(obs.leader_visible[..., None], err, 0.0)
 
 
+def _formation_errors(obs):
+    """:func:`formation_errors` with the unchecked kinematics (the simulator's arrays)."""
+    a, phi = _separation_bearing(obs.leader_pose, obs.pose, obs.b)
+    err = _follower_error(a, phi, obs.a_d, obs.phi_d, obs.leader_pose[..., 2], obs.pose[..., 2])
+    return np.where(obs.leader_visible[..., None], err, 0.0)
+
+
 def obstacle_ranges(obs, ranges, *, sensor, tolerance_px, keep_below_px=0.0):
     """Return readings with the robot's own leader removed (read as "nothing in range").
 
@@ -182,7 +199,9 @@ def obstacle_ranges(obs, ranges, *, sensor, tolerance_px, keep_below_px=0.0):
     >>> obstacle_ranges(obs, r, sensor=SensorModel(), tolerance_px=5.0).tolist()
     [[[120.0, 300.0, 80.0]]]
     """
-    expected = leader_ranges(obs.pose, obs.leader_pose, obs.leader_visible, sensor=sensor)
+    pose, leader_pose = np.asarray(obs.pose, dtype=float), np.asarray(obs.leader_pose, dtype=float)
+    visible = np.asarray(obs.leader_visible, dtype=bool)
+    expected = _leader_ranges(pose, leader_pose, visible, sensor=sensor)  # = leader_ranges
     echo = (np.abs(ranges - expected) <= tolerance_px) & (ranges >= keep_below_px)
     return np.where(echo, sensor.max_range, ranges)
 
@@ -223,7 +242,7 @@ class _FollowerBase:
             keep_below_px=self.leader_clearance,
         )
         weight = self.arbitration.goal_weight(obstacles)
-        return obstacles, weight, formation_errors(obs), last
+        return obstacles, weight, _formation_errors(obs), last
 
 
 class FuzzyFollower(_FollowerBase):
@@ -279,16 +298,25 @@ class FuzzyFollower(_FollowerBase):
             raise TypeError(f"`scaling` must be an OutputScaling, got {type(scaling).__name__}")
         self.avoid_flc, self.formation_flc, self.scaling = avoid_flc, formation_flc, scaling
         self.zero_error_rpm = float(formation_flc.infer(np.zeros(2))[0])
+        self._rows_ok = _rows_safe(avoid_flc, formation_flc)
 
     def init_state(self, n_runs, n_robots):
         """Return the per-run state: the last valid readings."""
         return self._base_state(n_runs, n_robots)
 
-    def __call__(self, obs, state):
-        """Return ``(v, omega, state)`` for every robot, shape (runs, robots)."""
-        obstacles, weight, err, last = self._perceive(obs, state)
-        avoid = self.avoid_flc.infer(obstacles, out_of_domain="clip")
-        keep = self.formation_flc.infer(err[..., :2], out_of_domain="clip")
+    def _commands(self, obs, ranges, infer):
+        """``(v, omega)`` from an observation (or its rows) and the held readings."""
+        obstacles = obstacle_ranges(
+            obs,
+            ranges,
+            sensor=self.sensor,
+            tolerance_px=self.tolerance,
+            keep_below_px=self.leader_clearance,
+        )
+        weight = self.arbitration.goal_weight(obstacles)
+        err = _formation_errors(obs)
+        avoid = infer(self.avoid_flc, obstacles)
+        keep = infer(self.formation_flc, err[..., :2])
         k = self.scaling
         v_m = obs.leader_velocity[..., 0]
         v = (1 - weight) * k.velocity(avoid[..., 0]) + weight * (
@@ -296,7 +324,33 @@ class FuzzyFollower(_FollowerBase):
         )
         omega = (1 - weight) * k.omega(avoid[..., 1]) + weight * k.omega(keep[..., 1])
         seen = obs.leader_visible
-        return np.where(seen, v, 0.0), np.where(seen, omega, 0.0), {"last_ranges": last}
+        return np.where(seen, v, 0.0), np.where(seen, omega, 0.0)
+
+    def __call__(self, obs, state):
+        """Return ``(v, omega, state)`` for every robot, shape (runs, robots)."""
+        ranges, last = hold_dropped(obs.ranges, obs.valid, state["last_ranges"])
+        v, omega = self._commands(obs, ranges, _infer_batch)
+        return v, omega, {"last_ranges": last}
+
+    def masked(self, obs, state, used):
+        """Return what ``__call__`` returns, computing the commands of ``used`` robots only.
+
+        The simulator's fast path, as :meth:`FuzzyLeader.masked`: the state for every robot,
+        the commands bit for bit where ``used`` is True, 0 elsewhere.
+        """
+        if not self._rows_ok:
+            return self(obs, state)
+        ranges, last = hold_dropped(obs.ranges, obs.valid, state["last_ranges"])
+        v, omega = np.zeros(used.shape), np.zeros(used.shape)
+        if used.any():
+            names = ("pose", "leader_pose", "leader_visible", "leader_velocity", "a_d",
+                     "phi_d", "b")  # fmt: skip
+            n_robots = used.shape[1]
+            v[used], omega[used] = self._commands(
+                _rows(obs, used, names), ranges[used],
+                lambda flc, x: _infer_rows(flc, x, n_robots),
+            )  # fmt: skip
+        return v, omega, {"last_ranges": last}
 
 
 class PIDFollower(_FollowerBase):

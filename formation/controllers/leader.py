@@ -30,6 +30,10 @@ from formation import constants
 from formation.controllers.common import (
     Arbitration,
     OutputScaling,
+    _infer_batch,
+    _infer_rows,
+    _rows,
+    _rows_safe,
     goal_heading_error,
     hold_dropped,
 )
@@ -91,6 +95,7 @@ class FuzzyLeader:
                 f"`arbitration` must be an Arbitration, got {type(arbitration).__name__}"
             )
         self.flc, self.scaling, self.arbitration = flc, scaling, arbitration
+        self._rows_ok = _rows_safe(flc)
 
     def init_state(self, n_runs, n_robots):
         """Return the per-run state: the last valid readings (the sensor maximum at first)."""
@@ -98,17 +103,45 @@ class FuzzyLeader:
 
     def avoid(self, ranges):
         """Return the fuzzy controller's ``(v, omega)`` for readings ``(..., 3)``."""
-        out = self.flc.infer(ranges, out_of_domain="clip")
+        return self._avoid(ranges, _infer_batch)
+
+    def _avoid(self, ranges, infer):
+        out = infer(self.flc, ranges)
         return self.scaling.velocity(out[..., 0]), self.scaling.omega(out[..., 1])
+
+    def _commands(self, ranges, pose, target, infer):
+        """``(v, omega)`` from held readings, poses and targets of matching shapes."""
+        v, w_avoid = self._avoid(ranges, infer)
+        e_goal = goal_heading_error(pose, target)
+        w_goal = self.scaling.steering_gain * e_goal
+        weight = self.arbitration.goal_weight(ranges)
+        omega = (1.0 - weight) * w_avoid + weight * w_goal
+        return v, omega
 
     def __call__(self, obs, state):
         """Return ``(v, omega, state)`` for every robot, shape (runs, robots)."""
         ranges, last = _held_ranges(obs, state)
-        v, w_avoid = self.avoid(ranges)
-        e_goal = goal_heading_error(obs.pose, obs.target[:, None, :])
-        w_goal = self.scaling.steering_gain * e_goal
-        weight = self.arbitration.goal_weight(ranges)
-        omega = (1.0 - weight) * w_avoid + weight * w_goal
+        v, omega = self._commands(ranges, obs.pose, obs.target[:, None, :], _infer_batch)
+        return v, omega, {"last_ranges": last}
+
+    def masked(self, obs, state, used):
+        """Return what ``__call__`` returns, computing the commands of ``used`` robots only.
+
+        The simulator's fast path (see :func:`formation.sim.simulate`): the state is that of
+        ``__call__`` for every robot, the commands are its commands where ``used`` (runs,
+        robots) is True, bit for bit, and 0 elsewhere.
+        """
+        if not self._rows_ok:
+            return self(obs, state)
+        ranges, last = _held_ranges(obs, state)
+        v, omega = np.zeros(used.shape), np.zeros(used.shape)
+        if used.any():
+            rows = _rows(obs, used, ("pose", "target"))
+            n_robots = used.shape[1]
+            v[used], omega[used] = self._commands(
+                ranges[used], rows.pose, rows.target,
+                lambda flc, x: _infer_rows(flc, x, n_robots),
+            )  # fmt: skip
         return v, omega, {"last_ranges": last}
 
 

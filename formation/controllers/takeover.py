@@ -80,10 +80,26 @@ class TakeOver:
         history[runs, robots, slot[runs, robots]] = pose[runs, robots]
         count = np.where(visible, state["count"] + 1, state["count"])
         seen = np.where(visible[..., None], pose[..., :2], state["seen"])
-        moved = np.max(np.hypot(*(history[..., :2] - pose[..., None, :2]).transpose(3, 0, 1, 2)),
-                       axis=-1)  # fmt: skip
-        turned = np.max(np.abs(wrap_angle(history[..., 2] - pose[..., None, 2])), axis=-1)
-        still = (count >= self.window) & (moved <= self.still_px) & (turned <= self.still_rad)
+        # A leader is still if every pose of the full window is within the tolerances of the
+        # current one. Only a robot that sees its leader, is alive and has a full window can
+        # lose it this way, so only those are checked.
+        still = np.zeros(has.shape, dtype=bool)
+        check = visible & obs.alive & (count >= self.window)
+        if check.any():
+            runs, robots = np.nonzero(check)
+            window, now = history[runs, robots], pose[runs, robots]  # (n, W, 3), (n, 3)
+            # The oldest pose first: a leader still moving is more than still_px from it, and
+            # one distance above the tolerance settles the maximum below.
+            oldest = window[np.arange(len(runs)), count[runs, robots] % self.window]
+            near = np.hypot(oldest[:, 0] - now[:, 0], oldest[:, 1] - now[:, 1]) <= self.still_px
+            if near.any():
+                window, now = window[near], now[near]
+                moved = np.max(np.hypot(window[..., 0] - now[:, None, 0],
+                                        window[..., 1] - now[:, None, 1]), axis=-1)  # fmt: skip
+                turned = np.max(np.abs(wrap_angle(window[..., 2] - now[:, None, 2])), axis=-1)
+                still[runs[near], robots[near]] = (moved <= self.still_px) & (
+                    turned <= self.still_rad
+                )
         lost = has & obs.alive & (~visible | still)
         return lost, {"history": history, "count": count, "seen": seen}
 
