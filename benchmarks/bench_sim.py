@@ -9,27 +9,24 @@ The baseline is the same code path, ``simulate``, called once per run in a Pytho
 user without batching would write). Robot-steps are counted from the steps each run actually
 took (``summary().steps`` times the number of robots).
 
+The timing helpers are :mod:`formation.bench`'s. The compiled sensing kernel is warmed up
+before timing; ``benchmarks/bench_controllers.py`` prints its cold-start (compile) time.
+
 Run with ``.venv/bin/python benchmarks/bench_sim.py`` (about a minute); ``--quick`` for a
 smaller check.
 """
 
-import argparse
 import os
-import time
 
-import numpy as np
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from formation.sensors import SensorModel
-from formation.sim import ConstantController, SimConfig, simulate
-from formation.world import load_world
+import argparse  # noqa: E402
 
-
-def _run(world, seeds, config, record):
-    ctrl = ConstantController(9.0, 0.2)  # the paper's cruise speed, a gentle turn
-    t0 = time.perf_counter()
-    res = simulate(world, leader=ctrl, follower=ctrl, seeds=seeds, config=config, record=record)
-    elapsed = time.perf_counter() - t0
-    return elapsed, int(res.summary().steps.sum()) * 2
+from formation.bench import time_simulation  # noqa: E402
+from formation.sensors import SensorModel  # noqa: E402
+from formation.sim import ConstantController, SimConfig  # noqa: E402
+from formation.world import load_world  # noqa: E402
 
 
 def main(argv=None):
@@ -44,41 +41,40 @@ def main(argv=None):
         args.runs, args.t_max, args.baseline_runs, args.repeats = 200, 10.0, 3, 1
 
     world = load_world("six-obstacles")
-    seeds = list(range(args.runs))
+    ctrl = ConstantController(9.0, 0.2)  # the paper's cruise speed, a gentle turn
     plain = SimConfig(t_max=args.t_max)
     noisy = SimConfig(
         t_max=args.t_max,
         actuator_noise=0.05,
         sensor=SensorModel(noise_sigma=2.0, bias=0.5, dropout_prob=0.05),
     )
+    rays = SimConfig(t_max=args.t_max, sensor=SensorModel(beam_width=0.0, rays_per_beam=1))
     print(f"six-obstacles, {args.runs} runs x 2 robots x 3 sensors, t_max {args.t_max:g} s, "
-          f"dt 0.1 s; pid {os.getpid()}, {os.cpu_count()} cpus visible")  # fmt: skip
+          f"dt 0.1 s; {os.cpu_count()} cpus visible")  # fmt: skip
+    time_simulation(world, leader=ctrl, follower=ctrl, n_runs=2, config=SimConfig(t_max=1.0))
     rows = []
-    for label, config, record in (
-        ("batched, noise off, record=False", plain, False),
-        ("batched, noise off, record=True", plain, True),
-        ("batched, sensor+actuator noise", noisy, False),
+    for label, config in (
+        ("batched, beams, noise off", plain),
+        ("batched, beams, sensor+actuator noise", noisy),
+        ("batched, ideal rays, noise off", rays),
     ):
-        best, steps = np.inf, 0
-        for _ in range(args.repeats):
-            elapsed, steps = _run(world, seeds, config, record)
-            best = min(best, elapsed)
-        rows.append((label, best, steps, steps / best))
+        t = time_simulation(world, leader=ctrl, follower=ctrl, n_runs=args.runs, config=config,
+                            repeats=args.repeats)  # fmt: skip
+        rows.append((label, t))
+    base = time_simulation(world, leader=ctrl, follower=ctrl, n_runs=args.baseline_runs,
+                           config=plain, batched=False)  # fmt: skip
+    rows.append((f"per-run loop ({args.baseline_runs} runs)", base))
 
-    base_time, base_steps = 0.0, 0
-    for seed in seeds[: args.baseline_runs]:
-        elapsed, steps = _run(world, [seed], plain, False)
-        base_time += elapsed
-        base_steps += steps
-    base_rate = base_steps / base_time
-    rows.append((f"per-run loop ({args.baseline_runs} runs)", base_time, base_steps, base_rate))
-
-    print(f"{'mode':40s} {'time s':>8s} {'robot-steps':>12s} {'robot-steps/s':>14s} {'ratio':>7s}")
-    for label, elapsed, steps, rate in rows:
-        print(f"{label:40s} {elapsed:8.3f} {steps:12d} {rate:14,.0f} {rate / base_rate:7.1f}")
-    target = rows[0][3]
-    verdict = "meets" if target >= 1e6 else "misses"
-    print(f"target 1,000,000 robot-steps/s (noise off, record=False): {verdict} ({target:,.0f})")
+    print(f"{'mode':38s} {'wall s':>7s} {'cpu s':>7s} {'robot-steps':>11s} "
+          f"{'per wall s':>11s} {'per cpu s':>11s} {'ratio':>6s}")  # fmt: skip
+    for label, t in rows:
+        print(f"{label:38s} {t.seconds:7.3f} {t.cpu_seconds:7.3f} {t.robot_steps:11d} "
+              f"{t.rate:11,.0f} {t.cpu_rate:11,.0f} {t.rate / base.rate:6.1f}")  # fmt: skip
+    target = rows[0][1]
+    for clock, rate in (("wall", target.rate), ("cpu", target.cpu_rate)):
+        verdict = "meets" if rate >= 1e6 else "misses"
+        print(f"target 1,000,000 robot-steps/s (beams, noise off), {clock} time: {verdict} "
+              f"({rate:,.0f})")  # fmt: skip
 
 
 if __name__ == "__main__":

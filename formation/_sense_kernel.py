@@ -204,3 +204,51 @@ def sense(px, py, cos_th, sin_th, present, ray_cos, ray_sin, beam_rays, radius, 
                 for q in range(1, beam_rays.shape[1]):
                     best = min(best, t[beam_rays[m, q], r])
                 out[i, m, r] = min(max(best - radius, 0.0), max_range)
+
+
+@njit(cache=True, error_model="numpy")
+def leader_echo(px, py, theta, lx, ly, visible, rays, beam_rays, radius, out):
+    """Fill ``out`` (n, B) with the readings each robot's leader alone would give.
+
+    The compiled :func:`formation.controllers.common.leader_ranges` (the follower's model of
+    its leader's echo), operation for operation: numpy's ``cos``, ``sin`` and ``sqrt`` of
+    float64 are the C library's, as numba's are, and the arithmetic is unfused float64.
+
+    Parameters
+    ----------
+    px, py, theta : (n,) float64
+        The robots' poses.
+    lx, ly : (n,) float64
+        Their leaders' centres.
+    visible : (n,) bool
+        Whether each robot sees its leader (no echo otherwise).
+    rays : (U,) float64
+        The distinct ray angles, relative to the heading.
+    beam_rays : (B, Q) int64
+        For each beam, the indices (into ``rays``) of its Q rays.
+    radius : float
+        The leader's radius, px.
+    out : (n, B) float64
+        Distance from the robot's centre along each beam to the leader's rim minus
+        ``radius``, at least 0; inf where no ray hits.
+    """
+    r2 = radius * radius
+    t = np.empty(rays.shape[0])
+    for i in range(px.shape[0]):
+        rel_x = lx[i] - px[i]
+        rel_y = ly[i] - py[i]
+        d2 = rel_x * rel_x + rel_y * rel_y
+        for u in range(rays.shape[0]):
+            a = theta[i] + rays[u]
+            along = rel_x * np.cos(a) + rel_y * np.sin(a)
+            miss2 = d2 - along * along
+            h = along - np.sqrt(r2 - miss2)
+            if miss2 <= r2 and along > 0 and visible[i]:
+                t[u] = max(h - radius, 0.0)
+            else:
+                t[u] = np.inf
+        for m in range(beam_rays.shape[0]):
+            best = t[beam_rays[m, 0]]
+            for q in range(1, beam_rays.shape[1]):
+                best = min(best, t[beam_rays[m, q]])
+            out[i, m] = best

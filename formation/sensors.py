@@ -26,6 +26,7 @@ References
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -124,6 +125,15 @@ class SensorModel:
         if self.rays_per_beam == 1:
             offsets = np.zeros(1)
         return tuple(float(a - o) for a in self.angles for o in offsets)
+
+    @cached_property
+    def _exact_rays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The ray directions without exact repeats (U,), and the index there of each ray of
+        each beam, shape (beams, rays_per_beam): :attr:`ray_angles` is ``unique[index]``
+        exactly (no rounding, unlike :attr:`distinct_rays`)."""
+        unique, index = np.unique(np.asarray(self.ray_angles), return_inverse=True)
+        unique.setflags(write=False)
+        return unique, index.reshape(len(self.angles), self.rays_per_beam)
 
     @property
     def distinct_rays(self) -> tuple[np.ndarray, np.ndarray]:

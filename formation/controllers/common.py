@@ -278,26 +278,23 @@ def leader_ranges(
 
 
 def _leader_ranges(pose, leader_pose, visible, *, sensor, radius=constants.ROBOT_RADIUS_PX):
-    """:func:`leader_ranges` of float arrays, bit for bit, without short-axis reductions.
+    """:func:`leader_ranges` of float ``pose``, ``leader_pose`` and bool ``visible``, bit for
+    bit, by the compiled kernel :func:`formation._sense_kernel.leader_echo`.
 
-    numpy's sums and minima over a last axis of length 2 or 3 cost several times the
-    arithmetic on a batch; here ``x``/``y`` are separate arrays (``np.sum`` of two terms is
-    their plain sum) and the beam minimum is taken ray by ray (exact in any order).
+    The kernel casts each distinct ray direction once (neighbouring beams share their edge
+    rays: the same angles give the same bits) and takes the beam minimum ray by ray (exact in
+    any order); ``tests/test_controllers.py`` checks it against :func:`leader_ranges`.
     """
-    rel_x = (leader_pose[..., 0] - pose[..., 0])[..., None]
-    rel_y = (leader_pose[..., 1] - pose[..., 1])[..., None]
-    rays = pose[..., 2, None] + np.asarray(sensor.ray_angles)
-    along = rel_x * np.cos(rays) + rel_y * np.sin(rays)
-    miss2 = (rel_x * rel_x + rel_y * rel_y) - along**2
-    with np.errstate(invalid="ignore"):
-        t = along - np.sqrt(radius**2 - miss2)
-    hit = (miss2 <= radius**2) & (along > 0) & visible[..., None]
-    t = np.where(hit, np.maximum(t - radius, 0.0), np.inf)
-    n = sensor.rays_per_beam
-    beams = t[..., ::n].copy()
-    for k in range(1, n):
-        np.minimum(beams, t[..., k::n], out=beams)
-    return beams
+    from formation._sense_kernel import leader_echo  # numba: imported on first use only
+
+    unique, index = sensor._exact_rays
+    shape = np.broadcast_shapes(pose.shape[:-1], leader_pose.shape[:-1], visible.shape)
+    flat = lambda a: np.ascontiguousarray(np.broadcast_to(a, shape).reshape(-1))  # noqa: E731
+    out = np.empty((math.prod(shape), index.shape[0]))
+    leader_echo(flat(pose[..., 0]), flat(pose[..., 1]), flat(pose[..., 2]),
+                flat(leader_pose[..., 0]), flat(leader_pose[..., 1]), flat(visible), unique,
+                index, float(radius), out)  # fmt: skip
+    return out.reshape(*shape, index.shape[0])
 
 
 # --- the simulator's fast path: computing only the robots whose command is used ------------

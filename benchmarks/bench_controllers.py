@@ -1,0 +1,72 @@
+"""Throughput of the batched simulator with the paper's IT2 controllers, in one process.
+
+The target of issue 6: at least 500,000 robot-steps per second for 1,000 batched runs of a
+leader and a follower with IT2 controllers (``make_controllers("it2", "it2")``, take-over on,
+the default 30-degree beam sensors) in the six-obstacle world, controllers included. The
+baseline is the naive loop: the same simulator and controllers called once per run (batch
+size 1), measured in the same process on ``--baseline-runs`` runs.
+
+The compiled sensing kernel's cold start (numba import and compilation, in a fresh process
+with an empty cache) is measured apart and printed on its own line; the throughput runs
+start after a warm-up call, so they do not include it.
+
+Run with ``.venv/bin/python benchmarks/bench_controllers.py`` (about a minute);
+``--quick`` for a smaller check. BLAS is held to one thread.
+"""
+
+import os
+
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse  # noqa: E402
+
+from formation.bench import jit_seconds, time_simulation  # noqa: E402
+from formation.controllers import make_controllers  # noqa: E402
+from formation.sim import SimConfig  # noqa: E402
+from formation.world import load_world  # noqa: E402
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=1000)
+    parser.add_argument("--t-max", type=float, default=60.0, help="horizon per run, s")
+    parser.add_argument("--baseline-runs", type=int, default=5)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--no-jit-time", action="store_true", help="skip the cold-start run")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.runs, args.t_max, args.baseline_runs, args.repeats = 200, 10.0, 2, 1
+
+    world = load_world("six-obstacles")
+    plain = SimConfig(t_max=args.t_max)
+    print(f"six-obstacles, {args.runs} runs x 2 robots, IT2 leader + IT2 follower, take-over "
+          f"on, t_max {args.t_max:g} s; {os.cpu_count()} cpus visible")  # fmt: skip
+    if not args.no_jit_time:
+        print(f"numba sensing kernel cold start (fresh process, empty cache): "
+              f"{jit_seconds():.2f} s, not included below")  # fmt: skip
+    cs = make_controllers("it2", "it2", config=plain, b=world.formation.b)
+    ctrl = {"leader": cs.leader, "follower": cs.follower, "supervisor": cs.supervisor}
+    time_simulation(world, n_runs=2, config=SimConfig(t_max=1.0), **ctrl)  # warm-up
+
+    rows = []
+    batched = time_simulation(world, n_runs=args.runs, config=plain, repeats=args.repeats,
+                              **ctrl)  # fmt: skip
+    rows.append(("batched (best of repeats)", batched))
+    base = time_simulation(world, n_runs=args.baseline_runs, config=plain, batched=False, **ctrl)
+    rows.append((f"per-run loop ({args.baseline_runs} runs)", base))
+
+    print(f"{'mode':30s} {'wall s':>7s} {'cpu s':>7s} {'robot-steps':>11s} "
+          f"{'per wall s':>11s} {'per cpu s':>11s} {'ratio':>6s}")  # fmt: skip
+    for label, t in rows:
+        print(f"{label:30s} {t.seconds:7.3f} {t.cpu_seconds:7.3f} {t.robot_steps:11d} "
+              f"{t.rate:11,.0f} {t.cpu_rate:11,.0f} {t.rate / base.rate:6.1f}")  # fmt: skip
+    for clock, rate in (("wall", batched.rate), ("cpu", batched.cpu_rate)):
+        verdict = "meets" if rate >= 5e5 else "misses"
+        print(f"target 500,000 robot-steps/s (IT2, controllers included), {clock} time: "
+              f"{verdict} ({rate:,.0f})")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,253 @@
+"""Timing helpers for the benchmarks and the performance chapter.
+
+Throughput is counted in robot-steps: the control steps each run actually took (runs end when
+they reach the target, crash or time out) times the robots in the formation, over the wall
+time of :func:`formation.sim.simulate` (set-up included). :func:`time_simulation` times one
+batched call or, with ``batched=False``, the same simulator called once per run in a Python
+loop (the naive baseline); :func:`cost_table` measures a grid of batch sizes, formation sizes
+and worlds; :func:`jit_seconds` measures the compiled sensing kernel's compile time in a fresh
+process, which the benchmarks report apart from the throughput.
+
+Timings are wall-clock measurements on a shared machine: compare numbers measured in the same
+process, take the best of several repeats, and never assert on them in tests.
+"""
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from formation.sim import SimConfig, simulate
+from formation.world import World, load_world
+
+__all__ = ["Timing", "cost_table", "jit_seconds", "time_simulation"]
+
+
+@dataclass(frozen=True)
+class Timing:
+    """A measured simulation: its wall and CPU times and the robot-steps it simulated.
+
+    Parameters
+    ----------
+    seconds : float
+        Wall time, s (positive).
+    robot_steps : int
+        Control steps taken by every run, summed, times the robots per run.
+    cpu_seconds : float
+        CPU time of the process over the same interval, s (positive). With BLAS on one
+        thread it is the time of one core, which other processes on a shared machine do not
+        inflate as they do the wall time.
+
+    Raises
+    ------
+    ValueError
+        If a time is not positive or ``robot_steps`` is negative.
+
+    Examples
+    --------
+    >>> t = Timing(seconds=2.0, robot_steps=1000, cpu_seconds=1.0)
+    >>> t.rate, t.cpu_rate
+    (500.0, 1000.0)
+    """
+
+    seconds: float
+    robot_steps: int
+    cpu_seconds: float
+
+    def __post_init__(self):
+        for name in ("seconds", "cpu_seconds"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value > 0):
+                raise ValueError(f"`{name}` must be finite and positive, got {value!r}")
+        if self.robot_steps < 0:
+            raise ValueError(f"`robot_steps` must be non-negative, got {self.robot_steps!r}")
+
+    @property
+    def rate(self) -> float:
+        """Robot-steps per second of wall time."""
+        return self.robot_steps / self.seconds
+
+    @property
+    def cpu_rate(self) -> float:
+        """Robot-steps per second of CPU time."""
+        return self.robot_steps / self.cpu_seconds
+
+
+def _world(world):
+    return world if isinstance(world, World) else load_world(world)
+
+
+def time_simulation(world, *, leader, follower, supervisor=None, n_runs, config=None,
+                    n_followers=1, batched=True, repeats=1) -> Timing:  # fmt: skip
+    """Time :func:`formation.sim.simulate` on ``n_runs`` runs (seeds ``0 .. n_runs - 1``).
+
+    Parameters
+    ----------
+    world : World or str
+        The world, or its name.
+    leader, follower, supervisor
+        Controllers and supervisor as :func:`formation.sim.simulate` takes them.
+    n_runs : int
+        Runs (positive).
+    config : SimConfig, optional
+        Simulation settings (``SimConfig()`` by default).
+    n_followers : int
+        Followers behind the leader (robots per run minus one).
+    batched : bool
+        True: one call with every run in the batch. False: the naive baseline, one call per
+        run (batch size 1) in a Python loop; the time is the sum over the calls.
+    repeats : int
+        Repeat the measurement and keep the fastest (positive).
+
+    Returns
+    -------
+    Timing
+        Wall and CPU times of the repeat with the shortest wall time, and the robot-steps;
+        trajectories are not recorded.
+
+    Raises
+    ------
+    ValueError
+        If ``n_runs`` or ``repeats`` is not a positive integer.
+
+    Notes
+    -----
+    The robot-steps are ``sum_r steps_r * (1 + n_followers)`` from the runs' summaries, so a
+    batch whose runs end early is not credited with steps it did not simulate.
+
+    Examples
+    --------
+    >>> from formation.sim import ConstantController, SimConfig
+    >>> c = ConstantController(9.0, 0.0)
+    >>> t = time_simulation("open", leader=c, follower=c, n_runs=2, config=SimConfig(t_max=1.0))
+    >>> t.robot_steps
+    40
+    """
+    for name, value in (("n_runs", n_runs), ("repeats", repeats)):
+        if not (isinstance(value, int | np.integer) and value > 0):
+            raise ValueError(f"`{name}` must be a positive integer, got {value!r}")
+    world = _world(world)
+    config = SimConfig() if config is None else config
+    groups = [list(range(n_runs))] if batched else [[seed] for seed in range(n_runs)]
+    best = None
+    for _ in range(repeats):
+        elapsed, cpu, steps = 0.0, 0.0, 0
+        for seeds in groups:
+            start, start_cpu = time.perf_counter(), time.process_time()
+            result = simulate(world, leader=leader, follower=follower, supervisor=supervisor,
+                              seeds=seeds, config=config, formation=n_followers,
+                              record=False)  # fmt: skip
+            elapsed += time.perf_counter() - start
+            cpu += time.process_time() - start_cpu
+            steps += int(result.steps.sum()) * (1 + n_followers)
+        if best is None or elapsed < best.seconds:
+            best = Timing(seconds=elapsed, robot_steps=steps, cpu_seconds=max(cpu, 1e-9))
+    return best
+
+
+def cost_table(worlds, *, leader, follower, supervisor=None, runs=(1000,), followers=(1,),
+               config=None, repeats=1) -> pd.DataFrame:  # fmt: skip
+    """Measure batched simulations over every combination of worlds, batch and formation size.
+
+    Parameters
+    ----------
+    worlds : sequence of World or str
+        The worlds (or names).
+    leader, follower, supervisor
+        Controllers and supervisor as :func:`formation.sim.simulate` takes them.
+    runs : sequence of int
+        Batch sizes.
+    followers : sequence of int
+        Followers per formation.
+    config : SimConfig, optional
+        Simulation settings (``SimConfig()`` by default).
+    repeats : int
+        Each cell keeps the fastest of ``repeats`` measurements.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per cell: ``world``, ``obstacles`` (interior wall segments plus circles, the
+        primitives each ray is tested against besides the area's box), ``runs``, ``robots``,
+        ``seconds``, ``cpu_seconds``, ``robot_steps``, ``rate`` and ``cpu_rate``
+        (robot-steps per second of wall and of CPU time) and ``us_per_robot_step`` (CPU
+        microseconds per robot-step).
+
+    Raises
+    ------
+    ValueError
+        As :func:`time_simulation`.
+
+    Examples
+    --------
+    >>> from formation.sim import ConstantController, SimConfig
+    >>> c = ConstantController(9.0, 0.0)
+    >>> t = cost_table(["open"], leader=c, follower=c, runs=[1, 2], config=SimConfig(t_max=1.0))
+    >>> t[["world", "obstacles", "runs", "robots", "robot_steps"]].values.tolist()
+    [['open', 0, 1, 2, 20], ['open', 0, 2, 2, 40]]
+    """
+    rows = []
+    for world in map(_world, worlds):
+        obstacles = len(world.interior_segments) + len(world.circles)
+        for n_followers in followers:
+            for n_runs in runs:
+                t = time_simulation(world, leader=leader, follower=follower,
+                                    supervisor=supervisor, n_runs=n_runs, config=config,
+                                    n_followers=n_followers, repeats=repeats)  # fmt: skip
+                rows.append({"world": world.name, "obstacles": obstacles, "runs": n_runs,
+                             "robots": 1 + n_followers, "seconds": t.seconds,
+                             "cpu_seconds": t.cpu_seconds, "robot_steps": t.robot_steps,
+                             "rate": t.rate, "cpu_rate": t.cpu_rate,
+                             "us_per_robot_step": 1e6 / t.cpu_rate})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+_COMPILE_SCRIPT = """
+import time
+start = time.perf_counter()
+from formation.sim import ConstantController, SimConfig, simulate
+from formation.world import load_world
+c = ConstantController(9.0, 0.0)
+simulate(load_world("six-obstacles"), leader=c, follower=c, seeds=[0],
+         config=SimConfig(t_max=0.1), record=False)
+print(time.perf_counter() - start)
+"""
+
+
+def jit_seconds() -> float:
+    """Return the compiled sensing kernel's cold start, s, measured in a fresh process.
+
+    A new Python process with an empty numba cache directory imports the package and runs one
+    short simulation, which compiles :mod:`formation._sense_kernel`; the import of the
+    package (without numba) is measured the same way and subtracted.
+
+    Returns
+    -------
+    float
+        Seconds spent importing numba and compiling the kernel (a few seconds).
+
+    Notes
+    -----
+    In normal use the compiled kernel is cached on disk (numba ``cache=True``), so only the
+    first process after an install pays this; later processes pay the numba import and the
+    cache load, about a second, on their first simulation.
+    """
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+
+        def run(code):
+            done = subprocess.run([sys.executable, "-c", code], env=env, check=True,
+                                  capture_output=True, text=True)  # fmt: skip
+            return float(done.stdout.split()[-1])
+
+        cold = run(_COMPILE_SCRIPT)
+        base = run(
+            "import time\nstart = time.perf_counter()\n"
+            "from formation.sim import simulate\nprint(time.perf_counter() - start)"
+        )
+    return cold - base
