@@ -23,9 +23,9 @@ import numpy as np
 import pandas as pd
 
 from formation.sim import SimConfig, simulate
-from formation.world import World, load_world
+from formation.world import FormationDefaults, World, load_world
 
-__all__ = ["Timing", "cost_table", "jit_seconds", "time_simulation"]
+__all__ = ["Timing", "cost_table", "jit_seconds", "open_runway", "time_simulation"]
 
 
 @dataclass(frozen=True)
@@ -76,6 +76,53 @@ class Timing:
     def cpu_rate(self) -> float:
         """Robot-steps per second of CPU time."""
         return self.robot_steps / self.cpu_seconds
+
+
+def open_runway(n_followers, *, spacing_px=70.0, length_px=300.0) -> World:
+    """An empty world long enough for a column of ``n_followers`` behind the leader.
+
+    The paper's worlds are 500 px wide, so a column of more than five followers at the
+    default spacing (``a_d`` 60 px plus ``b`` 10 px) does not fit behind their start. This one
+    is 450 px high and ``spacing_px * n_followers + length_px`` wide, without obstacles; the
+    leader starts ``spacing_px * n_followers + 60`` px from the west wall heading east, the
+    target is 40 px from the east wall. It serves to time formations of any size.
+
+    Parameters
+    ----------
+    n_followers : int
+        Followers in the column (non-negative).
+    spacing_px : float
+        Room per follower, px (positive).
+    length_px : float
+        Room ahead of the leader's start and around the column, px (at least 150).
+
+    Returns
+    -------
+    World
+        The runway, named ``runway-<n_followers>``, with the paper's formation defaults.
+
+    Raises
+    ------
+    ValueError
+        If ``n_followers`` is negative or a length is out of range.
+
+    Examples
+    --------
+    >>> w = open_runway(7)
+    >>> w.name, w.size, w.start.tolist()
+    ('runway-7', (790.0, 450.0), [550.0, 225.0, 0.0])
+    """
+    if not (isinstance(n_followers, int | np.integer) and n_followers >= 0):
+        raise ValueError(f"`n_followers` must be a non-negative integer, got {n_followers!r}")
+    if not (np.isfinite(spacing_px) and spacing_px > 0):
+        raise ValueError(f"`spacing_px` must be finite and positive, got {spacing_px!r}")
+    if not (np.isfinite(length_px) and length_px >= 150):
+        raise ValueError(f"`length_px` must be finite and at least 150, got {length_px!r}")
+    width = float(spacing_px * n_followers + length_px)
+    return World(name=f"runway-{n_followers}", description="An empty runway for timing.",
+                 width=width, height=450.0, px_per_cm=1.8,
+                 start=[spacing_px * n_followers + 60.0, 225.0, 0.0], target=[width - 40, 225.0],
+                 target_radius=20.0, formation=FormationDefaults())  # fmt: skip
 
 
 def _world(world):
@@ -156,8 +203,8 @@ def cost_table(worlds, *, leader, follower, supervisor=None, runs=(1000,), follo
 
     Parameters
     ----------
-    worlds : sequence of World or str
-        The worlds (or names).
+    worlds : sequence of World or str, or None
+        The worlds (or names); None: for each formation size its :func:`open_runway`.
     leader, follower, supervisor
         Controllers and supervisor as :func:`formation.sim.simulate` takes them.
     runs : sequence of int
@@ -191,19 +238,23 @@ def cost_table(worlds, *, leader, follower, supervisor=None, runs=(1000,), follo
     >>> t[["world", "obstacles", "runs", "robots", "robot_steps"]].values.tolist()
     [['open', 0, 1, 2, 20], ['open', 0, 2, 2, 40]]
     """
+    cells = (
+        [(_world(w), n) for w in worlds for n in followers]
+        if worlds is not None
+        else [(open_runway(n), n) for n in followers]
+    )
     rows = []
-    for world in map(_world, worlds):
+    for world, n_followers in cells:
         obstacles = len(world.interior_segments) + len(world.circles)
-        for n_followers in followers:
-            for n_runs in runs:
-                t = time_simulation(world, leader=leader, follower=follower,
-                                    supervisor=supervisor, n_runs=n_runs, config=config,
-                                    n_followers=n_followers, repeats=repeats)  # fmt: skip
-                rows.append({"world": world.name, "obstacles": obstacles, "runs": n_runs,
-                             "robots": 1 + n_followers, "seconds": t.seconds,
-                             "cpu_seconds": t.cpu_seconds, "robot_steps": t.robot_steps,
-                             "rate": t.rate, "cpu_rate": t.cpu_rate,
-                             "us_per_robot_step": 1e6 / t.cpu_rate})  # fmt: skip
+        for n_runs in runs:
+            t = time_simulation(world, leader=leader, follower=follower, supervisor=supervisor,
+                                n_runs=n_runs, config=config, n_followers=n_followers,
+                                repeats=repeats)  # fmt: skip
+            rows.append({"world": world.name, "obstacles": obstacles, "runs": n_runs,
+                         "robots": 1 + n_followers, "seconds": t.seconds,
+                         "cpu_seconds": t.cpu_seconds, "robot_steps": t.robot_steps,
+                         "rate": t.rate, "cpu_rate": t.cpu_rate,
+                         "us_per_robot_step": 1e6 / t.cpu_rate})  # fmt: skip
     return pd.DataFrame(rows)
 
 
