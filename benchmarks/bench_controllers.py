@@ -19,25 +19,14 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-
-from formation.bench import jit_seconds, time_simulation  # noqa: E402
+from formation.bench import benchmark_arguments, format_report, jit_seconds, time_simulation  # noqa: E402
 from formation.controllers import make_controllers  # noqa: E402
 from formation.sim import SimConfig  # noqa: E402
 from formation.world import load_world  # noqa: E402
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=1000)
-    parser.add_argument("--t-max", type=float, default=60.0, help="horizon per run, s")
-    parser.add_argument("--baseline-runs", type=int, default=5)
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--no-jit-time", action="store_true", help="skip the cold-start run")
-    args = parser.parse_args(argv)
-    if args.quick:
-        args.runs, args.t_max, args.baseline_runs, args.repeats = 200, 10.0, 2, 1
+    args = benchmark_arguments(argv, description=__doc__.splitlines()[0], baseline_runs=5)
 
     world = load_world("six-obstacles")
     plain = SimConfig(t_max=args.t_max)
@@ -57,15 +46,7 @@ def main(argv=None):
     base = time_simulation(world, n_runs=args.baseline_runs, config=plain, batched=False, **ctrl)
     rows.append((f"per-run loop ({args.baseline_runs} runs)", base))
 
-    print(f"{'mode':30s} {'wall s':>7s} {'cpu s':>7s} {'robot-steps':>11s} "
-          f"{'per wall s':>11s} {'per cpu s':>11s} {'ratio':>6s}")  # fmt: skip
-    for label, t in rows:
-        print(f"{label:30s} {t.seconds:7.3f} {t.cpu_seconds:7.3f} {t.robot_steps:11d} "
-              f"{t.rate:11,.0f} {t.cpu_rate:11,.0f} {t.rate / base.rate:6.1f}")  # fmt: skip
-    for clock, rate in (("wall", batched.rate), ("cpu", batched.cpu_rate)):
-        verdict = "meets" if rate >= 5e5 else "misses"
-        print(f"target 500,000 robot-steps/s (IT2, controllers included), {clock} time: "
-              f"{verdict} ({rate:,.0f})")  # fmt: skip
+    print(format_report(rows, baseline=base, target=5e5, label="IT2, controllers included"))
 
 
 if __name__ == "__main__":

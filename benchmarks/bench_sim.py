@@ -21,24 +21,14 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
-
-from formation.bench import time_simulation  # noqa: E402
+from formation.bench import benchmark_arguments, format_report, time_simulation  # noqa: E402
 from formation.sensors import SensorModel  # noqa: E402
 from formation.sim import ConstantController, SimConfig  # noqa: E402
 from formation.world import load_world  # noqa: E402
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=1000)
-    parser.add_argument("--t-max", type=float, default=60.0, help="horizon per run, s")
-    parser.add_argument("--baseline-runs", type=int, default=10)
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--quick", action="store_true")
-    args = parser.parse_args(argv)
-    if args.quick:
-        args.runs, args.t_max, args.baseline_runs, args.repeats = 200, 10.0, 3, 1
+    args = benchmark_arguments(argv, description=__doc__.splitlines()[0], baseline_runs=10)
 
     world = load_world("six-obstacles")
     ctrl = ConstantController(9.0, 0.2)  # the paper's cruise speed, a gentle turn
@@ -65,16 +55,7 @@ def main(argv=None):
                            config=plain, batched=False)  # fmt: skip
     rows.append((f"per-run loop ({args.baseline_runs} runs)", base))
 
-    print(f"{'mode':38s} {'wall s':>7s} {'cpu s':>7s} {'robot-steps':>11s} "
-          f"{'per wall s':>11s} {'per cpu s':>11s} {'ratio':>6s}")  # fmt: skip
-    for label, t in rows:
-        print(f"{label:38s} {t.seconds:7.3f} {t.cpu_seconds:7.3f} {t.robot_steps:11d} "
-              f"{t.rate:11,.0f} {t.cpu_rate:11,.0f} {t.rate / base.rate:6.1f}")  # fmt: skip
-    target = rows[0][1]
-    for clock, rate in (("wall", target.rate), ("cpu", target.cpu_rate)):
-        verdict = "meets" if rate >= 1e6 else "misses"
-        print(f"target 1,000,000 robot-steps/s (beams, noise off), {clock} time: {verdict} "
-              f"({rate:,.0f})")  # fmt: skip
+    print(format_report(rows, baseline=base, target=1e6, label="beams, noise off"))
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ Timings are wall-clock measurements on a shared machine: compare numbers measure
 process, take the best of several repeats, and never assert on them in tests.
 """
 
+import argparse
 import os
 import subprocess
 import sys
@@ -25,7 +26,15 @@ import pandas as pd
 from formation.sim import SimConfig, simulate
 from formation.world import FormationDefaults, World, load_world
 
-__all__ = ["Timing", "cost_table", "jit_seconds", "open_runway", "time_simulation"]
+__all__ = [
+    "Timing",
+    "benchmark_arguments",
+    "cost_table",
+    "format_report",
+    "jit_seconds",
+    "open_runway",
+    "time_simulation",
+]
 
 
 @dataclass(frozen=True)
@@ -302,3 +311,82 @@ def jit_seconds() -> float:
             "from formation.sim import simulate\nprint(time.perf_counter() - start)"
         )
     return cold - base
+
+
+def benchmark_arguments(argv, *, description, baseline_runs):
+    """Parse a benchmark script's command line (shared by the scripts in ``benchmarks/``).
+
+    Parameters
+    ----------
+    argv : list of str or None
+        The arguments (None: ``sys.argv[1:]``).
+    description : str
+        The script's one-line description, for ``--help``.
+    baseline_runs : int
+        Default number of runs of the per-run loop.
+
+    Returns
+    -------
+    argparse.Namespace
+        ``runs``, ``t_max`` (s), ``baseline_runs``, ``repeats``, ``quick`` and ``no_jit_time``;
+        with ``--quick``, 200 runs of 10 s, 2 baseline runs and one repeat.
+
+    Examples
+    --------
+    >>> args = benchmark_arguments(["--quick"], description="demo", baseline_runs=10)
+    >>> args.runs, args.t_max, args.baseline_runs, args.repeats
+    (200, 10.0, 2, 1)
+    """
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--runs", type=int, default=1000)
+    parser.add_argument("--t-max", type=float, default=60.0, help="horizon per run, s")
+    parser.add_argument("--baseline-runs", type=int, default=baseline_runs)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--no-jit-time", action="store_true", help="skip the cold-start run")
+    args = parser.parse_args(argv)
+    if args.quick:
+        args.runs, args.t_max, args.baseline_runs, args.repeats = 200, 10.0, 2, 1
+    return args
+
+
+def format_report(rows, *, baseline, target, label):
+    """Return the benchmark table and the verdicts against a target rate, as text.
+
+    Parameters
+    ----------
+    rows : sequence of (str, Timing)
+        Labelled timings; the first is checked against ``target``.
+    baseline : Timing
+        The per-run loop: the ratios are wall rate over its wall rate.
+    target : float
+        Robot-steps per second the first row should reach.
+    label : str
+        What the target is about, for the verdict lines.
+
+    Returns
+    -------
+    str
+        One line per row (wall and CPU seconds, robot-steps, both rates, ratio), then one
+        verdict line for wall time and one for CPU time.
+
+    Examples
+    --------
+    >>> fast = Timing(seconds=1.0, robot_steps=600, cpu_seconds=0.5)
+    >>> slow = Timing(seconds=1.0, robot_steps=6, cpu_seconds=1.0)
+    >>> print(format_report([("batch", fast), ("loop", slow)], baseline=slow, target=1000,
+    ...                     label="demo").splitlines()[-1])
+    target 1,000 robot-steps/s (demo), cpu time: meets (1,200)
+    """
+    lines = [f"{'mode':38s} {'wall s':>7s} {'cpu s':>7s} {'robot-steps':>11s} "
+             f"{'per wall s':>11s} {'per cpu s':>11s} {'ratio':>6s}"]  # fmt: skip
+    for name, t in rows:
+        ratio = t.rate / baseline.rate
+        lines.append(f"{name:38s} {t.seconds:7.3f} {t.cpu_seconds:7.3f} {t.robot_steps:11d} "
+                     f"{t.rate:11,.0f} {t.cpu_rate:11,.0f} {ratio:6.1f}")  # fmt: skip
+    first = rows[0][1]
+    for clock, rate in (("wall", first.rate), ("cpu", first.cpu_rate)):
+        verdict = "meets" if rate >= target else "misses"
+        lines.append(f"target {target:,.0f} robot-steps/s ({label}), {clock} time: {verdict} "
+                     f"({rate:,.0f})")  # fmt: skip
+    return "\n".join(lines)

@@ -387,17 +387,7 @@ def separation_bearing(leader_pose, follower_pose, *, b):
     >>> float(a), float(phi)
     (40.0, 3.141592653589793)
     """
-    leader_pose = _pose("leader_pose", leader_pose)
-    follower_pose = _pose("follower_pose", follower_pose)
-    b = _at_least("b", _finite("b", b), 0.0, strict=False)
-    _batch_shape(
-        {
-            "leader_pose": leader_pose.shape[:-1],
-            "follower_pose": follower_pose.shape[:-1],
-            "b": b.shape,
-        }
-    )
-    return _separation_bearing(leader_pose, follower_pose, b)
+    return _separation_bearing(*_pair_args(leader_pose, follower_pose, b))
 
 
 def _separation_bearing(leader_pose, follower_pose, b):
@@ -556,6 +546,11 @@ def relative_offset(leader_pose, follower_pose, *, b):
     >>> relative_offset([0.0, 0.0, 0.0], [-50.0, 0.0, 0.0], b=10.0).round(6)
     array([40.,  0.])
     """
+    return _relative_offset(*_pair_args(leader_pose, follower_pose, b))
+
+
+def _pair_args(leader_pose, follower_pose, b):
+    """Validated float ``leader_pose``, ``follower_pose`` and ``b`` of compatible batch shapes."""
     leader_pose = _pose("leader_pose", leader_pose)
     follower_pose = _pose("follower_pose", follower_pose)
     b = _at_least("b", _finite("b", b), 0.0, strict=False)
@@ -566,7 +561,7 @@ def relative_offset(leader_pose, follower_pose, *, b):
             "b": b.shape,
         }
     )
-    return _relative_offset(leader_pose, follower_pose, b)
+    return leader_pose, follower_pose, b
 
 
 def _relative_offset(leader_pose, follower_pose, b):

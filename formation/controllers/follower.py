@@ -234,15 +234,14 @@ class _FollowerBase:
     def _perceive(self, obs, state):
         """Held readings with the leader's echo removed, the goal weight, the Eq. 16 error."""
         ranges, last = hold_dropped(obs.ranges, obs.valid, state["last_ranges"])
-        obstacles = obstacle_ranges(
-            obs,
-            ranges,
-            sensor=self.sensor,
-            tolerance_px=self.tolerance,
-            keep_below_px=self.leader_clearance,
-        )
-        weight = self.arbitration.goal_weight(obstacles)
+        obstacles, weight = self._obstacles(obs, ranges)
         return obstacles, weight, _formation_errors(obs), last
+
+    def _obstacles(self, obs, ranges):
+        """The readings with the leader's echo removed, and the goal weight they give."""
+        obstacles = obstacle_ranges(obs, ranges, sensor=self.sensor, tolerance_px=self.tolerance,
+                                    keep_below_px=self.leader_clearance)  # fmt: skip
+        return obstacles, self.arbitration.goal_weight(obstacles)
 
 
 class FuzzyFollower(_FollowerBase):
@@ -306,14 +305,7 @@ class FuzzyFollower(_FollowerBase):
 
     def _commands(self, obs, ranges, infer):
         """``(v, omega)`` from an observation (or its rows) and the held readings."""
-        obstacles = obstacle_ranges(
-            obs,
-            ranges,
-            sensor=self.sensor,
-            tolerance_px=self.tolerance,
-            keep_below_px=self.leader_clearance,
-        )
-        weight = self.arbitration.goal_weight(obstacles)
+        obstacles, weight = self._obstacles(obs, ranges)
         err = _formation_errors(obs)
         avoid = infer(self.avoid_flc, obstacles)
         keep = infer(self.formation_flc, err[..., :2])
