@@ -14,6 +14,7 @@ parts:
   - caption: Beyond the paper
     chapters:
       - file: notebooks/09_many_robots
+      - file: notebooks/10_performance
   - caption: Accounting
     chapters:
       - file: book/scorecard
