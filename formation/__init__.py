@@ -6,7 +6,17 @@ land, ``kinematics`` (Eqs 1-16), ``fuzzy`` (Eqs 17-23, Table 1), ``world`` and `
 This module re-exports the public names and does nothing else.
 """
 
-from formation import constants, controllers, experiments, fuzzy, kinematics, sensors, sim, world
+from formation import (
+    constants,
+    controllers,
+    experiments,
+    fuzzy,
+    kinematics,
+    metrics,
+    sensors,
+    sim,
+    world,
+)
 
 __all__ = [
     "__version__",
@@ -15,6 +25,7 @@ __all__ = [
     "experiments",
     "fuzzy",
     "kinematics",
+    "metrics",
     "sensors",
     "sim",
     "world",

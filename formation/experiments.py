@@ -15,13 +15,14 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from formation.controllers import ControllerSet, make_controllers
 from formation.sim import SimConfig, SimResult, simulate
 from formation.world import World, load_world
 
-__all__ = ["SUMMARY_COLUMNS", "Scenario", "run_scenario"]
+__all__ = ["SUMMARY_COLUMNS", "Scenario", "outcome_rates", "run_on_worlds", "run_scenario"]
 
 _RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 
@@ -41,13 +42,16 @@ class Scenario:
     Attributes
     ----------
     world : World
-        The world.
+        The world (the first one when the runs had one world each, see ``worlds``).
     leader, follower : str
         The controller kinds.
     controllers : ControllerSet
         The controllers that ran.
     result : formation.sim.SimResult
         Everything the simulator recorded.
+    worlds : tuple of World
+        One world per run when the runs had different worlds (:func:`run_on_worlds`);
+        empty when every run had ``world``.
     """
 
     world: World
@@ -55,19 +59,24 @@ class Scenario:
     follower: str
     controllers: ControllerSet
     result: SimResult
+    worlds: tuple = ()
+
+    def run_world(self, run=0) -> World:
+        """Return the world that run ``run`` took place in."""
+        return self.worlds[run] if self.worlds else self.world
 
     def summary(self) -> pd.DataFrame:
         """Return one row per run, with the columns of :data:`SUMMARY_COLUMNS`.
 
         Besides the simulator's columns (:meth:`formation.sim.SimResult.summary`):
-        ``env``, ``leader``, ``follower``; ``data_total``, our reading of Table 2's undefined
-        "Data (total)": the number of control cycles until the run ended (errata T1);
+        ``env`` (each run's world), ``leader``, ``follower``; ``data_total``, our reading of
+        Table 2's undefined "Data (total)": the number of control cycles until the run ended
+        (errata T1);
         ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``, the turn-rate statistics in
         revolutions per minute as the paper's Figs 10-11 give them.
         """
         s = self.result.summary()
         out = s.rename(columns={"world": "env"}).assign(
-            env=self.world.name,
             leader=self.leader,
             follower=self.follower,
             data_total=s["steps"],
@@ -172,3 +181,137 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
                       formation=n_followers, record=record)  # fmt: skip
     return Scenario(world=world, leader=leader, follower=follower, controllers=controllers,
                     result=result)  # fmt: skip
+
+
+def run_on_worlds(worlds, *, leader, follower, seeds=None, config=None, rules="corrected",
+                  fou_scale=1.0, takeover=True, record=True) -> Scenario:  # fmt: skip
+    """Run one pair of controllers on several worlds as one batch, one run per world.
+
+    The batch form of :func:`run_scenario` for comparisons across worlds: the paper's figure
+    worlds side by side, or jittered copies of one world (:func:`formation.world.jitter_world`)
+    to see whether a single run's outcome holds when the obstacles move a little.
+
+    Parameters
+    ----------
+    worlds : sequence of World
+        One world per run, all of the same size; the formation (offset ``b``) is the first
+        world's.
+    leader : {"it2", "t1-8", "t1-27", "pid"}
+        The leader's controller.
+    follower : {"it2", "t1-8", "t1-27", "pid", "desai"}
+        The followers' controller.
+    seeds : sequence of int, optional
+        One seed per world; ``0, 1, ..., len(worlds) - 1`` when omitted. Seeds matter only
+        when ``config`` has noise on.
+    config : SimConfig, optional
+        Simulation settings (noise, horizon, failures); ``SimConfig()`` when omitted.
+    rules : {"corrected", "printed"}
+        The reading of Table 1 (errata F12).
+    fou_scale : float
+        Width of the IT2 controllers' footprints of uncertainty (0: type-1 sets).
+    takeover : bool
+        Whether followers take over from a failed leader.
+    record : bool
+        Keep the trajectories (needed to draw a run).
+
+    Returns
+    -------
+    Scenario
+        With ``worlds`` holding each run's world; ``summary()["env"]`` names each run's world.
+
+    Raises
+    ------
+    ValueError
+        If ``worlds`` is empty, holds something other than worlds, or ``seeds`` does not give
+        one seed per world.
+
+    Notes
+    -----
+    The simulator steps all runs together (:func:`formation.sim.simulate`), so a batch of
+    worlds costs far less than as many single runs; every run is the same as it would be
+    alone (the simulator's results are bit-identical across batch sizes).
+
+    Examples
+    --------
+    >>> from formation.world import load_world
+    >>> sc = run_on_worlds([load_world("open"), load_world("four-obstacles")],
+    ...                    leader="it2", follower="it2", config=SimConfig(t_max=5.0))
+    >>> sc.summary()[["env", "outcome"]].values.tolist()
+    [['open', 'timeout'], ['four-obstacles', 'timeout']]
+    """
+    worlds = tuple(worlds)
+    if not worlds or not all(isinstance(w, World) for w in worlds):
+        kinds = sorted({type(w).__name__ for w in worlds})
+        raise ValueError(f"`worlds` must be a non-empty sequence of World, got {kinds}")
+    seeds = list(range(len(worlds))) if seeds is None else [int(s) for s in seeds]
+    if len(seeds) != len(worlds):
+        raise ValueError(f"`seeds` must give one seed per world ({len(worlds)}), got {len(seeds)}")
+    config = SimConfig() if config is None else config
+    controllers = make_controllers(leader, follower, config=config, b=worlds[0].formation.b,
+                                   takeover=takeover, fou_scale=fou_scale,
+                                   rules=rules)  # fmt: skip
+    result = simulate(list(worlds), leader=controllers.leader, follower=controllers.follower,
+                      supervisor=controllers.supervisor, seeds=seeds, config=config,
+                      record=record)  # fmt: skip
+    return Scenario(world=worlds[0], leader=leader, follower=follower,
+                    controllers=controllers, result=result, worlds=worlds)  # fmt: skip
+
+
+def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:
+    """Return success and collision rates of a batch of runs, per group.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        Rows of :meth:`Scenario.summary` (several scenarios concatenated are fine). A jittered
+        world's name ``"<name>~jitter"`` counts as ``<name>``.
+    by : sequence of str
+        Summary columns to group on.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group, sorted as the groups first appear: the ``by`` columns, then
+        ``n`` (runs), ``success_rate`` (the current leader reached the target),
+        ``clean_success_rate`` (it did and no robot collided), ``collision_rate`` (runs in
+        which at least one robot collided with the world or a robot) and
+        ``leader_crash_rate`` (runs in which a leader crashed or failed).
+
+    Raises
+    ------
+    ValueError
+        If ``summary`` is empty or lacks a column needed.
+
+    Examples
+    --------
+    >>> rows = pd.DataFrame({"env": ["oval~jitter", "oval~jitter", "open"],
+    ...                      "success": [True, False, True], "collisions": [0, 2, 0],
+    ...                      "leader_failed": [False, True, False]})
+    >>> outcome_rates(rows, by=["env"]).values.tolist()
+    [['oval', 2, 0.5, 0.5, 0.5, 0.5], ['open', 1, 1.0, 1.0, 0.0, 0.0]]
+    """
+    by = list(by)
+    needed = [*by, "success", "collisions", "leader_failed"]
+    missing = [c for c in needed if c not in summary.columns]
+    if missing:
+        raise ValueError(f"`summary` lacks the columns {missing}")
+    if summary.empty:
+        raise ValueError("`summary` must hold at least one run, got none")
+    s = summary.copy()
+    if "env" in s.columns:
+        s["env"] = s["env"].astype(str).str.split("~").str[0]
+    collided = s["collisions"].to_numpy() > 0
+    s = s.assign(
+        _success=s["success"].astype(float),
+        _clean=(s["success"].to_numpy(dtype=bool) & ~collided).astype(float),
+        _collided=collided.astype(float),
+        _crash=s["leader_failed"].astype(float),
+    )
+    out = s.groupby(by, sort=False).agg(
+        n=("_success", "size"),
+        success_rate=("_success", "mean"),
+        clean_success_rate=("_clean", "mean"),
+        collision_rate=("_collided", "mean"),
+        leader_crash_rate=("_crash", "mean"),
+    )
+    return out.reset_index().astype({"n": np.int64})

@@ -58,7 +58,7 @@ def plot_run(scenario, run=0, ax=None, *, every=40, title=None, legend=True):
     ax = _axes(ax)
     res = scenario.result
     n = int(res.steps[run]) + 1
-    draw_world(scenario.world, ax=ax, title="")
+    draw_world(scenario.run_world(run), ax=ax, title="")
     poses = res.poses[:n, run]
     k = poses.shape[1]
     labels = ["leader"] + [f"follower {i}" if k > 2 else "follower" for i in range(1, k)]

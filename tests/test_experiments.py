@@ -1,0 +1,104 @@
+"""Tests of formation.experiments: batches over worlds and the outcome-rate table."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from pandas.testing import assert_frame_equal
+
+from formation.experiments import outcome_rates, run_on_worlds, run_scenario
+from formation.sim import SimConfig
+from formation.world import jitter_world, load_world
+
+SHORT = SimConfig(t_max=15.0)
+
+
+def test_run_on_worlds_equals_one_scenario_per_world():
+    # The batch must give every run exactly what run_scenario gives on that world alone.
+    worlds = [load_world("four-obstacles"), jitter_world(load_world("circle"),
+                                                         np.random.default_rng(3))]  # fmt: skip
+    batch = run_on_worlds(worlds, leader="t1-8", follower="t1-8", config=SHORT)
+    for run, world in enumerate(worlds):
+        alone = run_scenario(world, leader="t1-8", follower="t1-8", config=SHORT, seeds=[run])
+        got = batch.summary().iloc[[run]].drop(columns="run").reset_index(drop=True)
+        want = alone.summary().drop(columns="run")
+        assert_frame_equal(got, want, obj=f"run {run} ({world.name})")
+        n = int(alone.result.steps[0]) + 1
+        np.testing.assert_array_equal(batch.result.poses[:n, run], alone.result.poses[:n, 0])
+
+
+def test_run_on_worlds_keeps_each_runs_world():
+    worlds = [load_world("open"), jitter_world(load_world("oval"), np.random.default_rng(0))]
+    sc = run_on_worlds(worlds, leader="it2", follower="it2", config=SimConfig(t_max=1.0))
+    assert sc.summary()["env"].tolist() == ["open", "oval~jitter"]
+    assert sc.run_world(1) is worlds[1] and sc.run_world(0) is worlds[0]
+
+
+def test_run_on_worlds_passes_the_rule_reading():
+    # Table 1 as printed and as corrected differ in rule 7 (errata F12), so the controllers
+    # the batch built must differ in that reading and only there.
+    w = [load_world("open")]
+    printed = run_on_worlds(w, leader="it2", follower="it2", rules="printed",
+                            config=SimConfig(t_max=1.0))  # fmt: skip
+    corrected = run_on_worlds(w, leader="it2", follower="it2", config=SimConfig(t_max=1.0))
+    # Far-far-near (only the right side near): the corrected rule 7 turns left, away from
+    # it (omega > 0, counter-clockwise); the printed one goes straight.
+    ranges = np.array([300.0, 300.0, 0.0])
+    _, omega_printed = printed.controllers.leader.avoid(ranges)
+    _, omega_corrected = corrected.controllers.leader.avoid(ranges)
+    assert omega_corrected > 0.5 > abs(omega_printed)
+
+
+@pytest.mark.parametrize(
+    ("worlds", "seeds", "message"),
+    [
+        ([], None, "`worlds` must be a non-empty"),
+        (["open"], None, "`worlds` must be a non-empty sequence of World, got \\['str'\\]"),
+        (None, [0, 1], "`seeds` must give one seed per world \\(1\\), got 2"),
+    ],
+    ids=["empty", "names", "seeds"],
+)
+def test_run_on_worlds_rejects_bad_arguments(worlds, seeds, message):
+    worlds = [load_world("open")] if worlds is None else worlds
+    with pytest.raises(ValueError, match=message):
+        run_on_worlds(worlds, leader="it2", follower="it2", seeds=seeds)
+
+
+def test_outcome_rates_counts_by_hand():
+    # Eight runs, two groups, counted by hand below.
+    rows = pd.DataFrame({
+        "env": ["a~jitter"] * 5 + ["b"] * 3,
+        "leader": ["it2"] * 8,
+        "success":       [True, True, False, True, False, True, True, False],
+        "collisions":    [0,    1,    2,     0,    1,     0,    0,    0],
+        "leader_failed": [False, True, True, False, False, False, False, False],
+    })  # fmt: skip
+    got = outcome_rates(rows, by=["env", "leader"])
+    want = pd.DataFrame({
+        "env": ["a", "b"], "leader": ["it2", "it2"], "n": [5, 3],
+        "success_rate": [3 / 5, 2 / 3],
+        "clean_success_rate": [2 / 5, 2 / 3],  # a: runs 0 and 3; b: runs 5 and 6
+        "collision_rate": [3 / 5, 0.0],
+        "leader_crash_rate": [2 / 5, 0.0],
+    })  # fmt: skip
+    assert_frame_equal(got, want)
+
+
+def test_outcome_rates_on_a_real_batch():
+    sc = run_on_worlds([load_world("open")] * 2, leader="it2", follower="it2",
+                       config=SimConfig(t_max=60.0))  # fmt: skip
+    got = outcome_rates(sc.summary())
+    assert got[["env", "leader", "follower", "n"]].values.tolist() == [["open", "it2", "it2", 2]]
+    assert got.success_rate.item() == 1.0 and got.collision_rate.item() == 0.0
+
+
+@pytest.mark.parametrize(
+    ("frame", "message"),
+    [
+        (pd.DataFrame({"env": ["a"], "success": [True]}), "lacks the columns"),
+        (pd.DataFrame(columns=["env", "success", "collisions", "leader_failed"]), "at least one"),
+    ],
+    ids=["columns", "empty"],
+)
+def test_outcome_rates_rejects_bad_summaries(frame, message):
+    with pytest.raises(ValueError, match=message):
+        outcome_rates(frame, by=["env"])
