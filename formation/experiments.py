@@ -22,7 +22,14 @@ from formation.controllers import ControllerSet, make_controllers
 from formation.sim import SimConfig, SimResult, simulate
 from formation.world import World, load_world
 
-__all__ = ["SUMMARY_COLUMNS", "Scenario", "outcome_rates", "run_on_worlds", "run_scenario"]
+__all__ = [
+    "SUMMARY_COLUMNS",
+    "Scenario",
+    "outcome_agreement",
+    "outcome_rates",
+    "run_on_worlds",
+    "run_scenario",
+]
 
 _RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 
@@ -313,5 +320,60 @@ def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:
         clean_success_rate=("_clean", "mean"),
         collision_rate=("_collided", "mean"),
         leader_crash_rate=("_crash", "mean"),
+    )
+    return out.reset_index().astype({"n": np.int64})
+
+
+def outcome_agreement(a, b, *, by="env") -> pd.DataFrame:
+    """Return how often two controllers had the same outcome on the same worlds, per group.
+
+    Parameters
+    ----------
+    a, b : pandas.DataFrame
+        Summaries (:meth:`Scenario.summary`) of two batches run on the same worlds in the
+        same order: row ``i`` of ``a`` and row ``i`` of ``b`` are the same world. A jittered
+        world's name ``"<name>~jitter"`` counts as ``<name>``.
+    by : str
+        The column naming a run's group (the same in both).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group, in order of first appearance: ``by``, ``n`` (pairs of runs),
+        ``same_success`` (fraction of pairs where both succeeded or both did not) and
+        ``same_outcome`` (both agree on success and on whether any robot collided).
+
+    Raises
+    ------
+    ValueError
+        If the two summaries differ in length or in their ``by`` column, or lack a column.
+
+    Examples
+    --------
+    >>> a = pd.DataFrame({"env": ["x", "x", "y"], "success": [True, False, True],
+    ...                   "collisions": [0, 2, 0]})
+    >>> b = a.assign(collisions=[1, 2, 0])
+    >>> outcome_agreement(a, b).values.tolist()
+    [['x', 2, 1.0, 0.5], ['y', 1, 1.0, 1.0]]
+    """
+    for name, s in (("a", a), ("b", b)):
+        missing = [c for c in (by, "success", "collisions") if c not in s.columns]
+        if missing:
+            raise ValueError(f"`{name}` lacks the columns {missing}")
+    group = a[by].astype(str).str.split("~").str[0].to_numpy()
+    other = b[by].astype(str).str.split("~").str[0].to_numpy()
+    if len(a) != len(b) or not np.array_equal(group, other):
+        raise ValueError(
+            f"`a` and `b` must hold the same worlds in the same order, got {len(a)} and "
+            f"{len(b)} rows"
+        )
+    same_success = a["success"].to_numpy(dtype=bool) == b["success"].to_numpy(dtype=bool)
+    same_crash = (a["collisions"].to_numpy() > 0) == (b["collisions"].to_numpy() > 0)
+    frame = pd.DataFrame({
+        by: group, "_s": same_success.astype(float),
+        "_o": (same_success & same_crash).astype(float),
+    })  # fmt: skip
+    out = frame.groupby(by, sort=False).agg(
+        n=("_s", "size"), same_success=("_s", "mean"), same_outcome=("_o", "mean")
     )
     return out.reset_index().astype({"n": np.int64})

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from pandas.testing import assert_frame_equal
 
-from formation.experiments import outcome_rates, run_on_worlds, run_scenario
+from formation.experiments import outcome_agreement, outcome_rates, run_on_worlds, run_scenario
 from formation.sim import SimConfig
 from formation.world import jitter_world, load_world
 
@@ -102,3 +102,26 @@ def test_outcome_rates_on_a_real_batch():
 def test_outcome_rates_rejects_bad_summaries(frame, message):
     with pytest.raises(ValueError, match=message):
         outcome_rates(frame, by=["env"])
+
+
+def test_outcome_agreement_counts_by_hand():
+    a = pd.DataFrame({
+        "env": ["p~jitter"] * 4 + ["q~jitter"] * 2,
+        "success":    [True, True, False, False, True, False],
+        "collisions": [0,    0,    3,     1,     0,    0],
+    })  # fmt: skip
+    b = a.assign(success=[True, False, False, False, True, True], collisions=[1, 0, 2, 0, 0, 0])
+    got = outcome_agreement(a, b)
+    # p: same success in runs 0, 2, 3; same success and collision flag only in run 2.
+    # q: same success in run 4 only, which also agrees on collisions.
+    want = pd.DataFrame({"env": ["p", "q"], "n": [4, 2], "same_success": [0.75, 0.5],
+                         "same_outcome": [0.25, 0.5]})  # fmt: skip
+    assert_frame_equal(got, want)
+
+
+def test_outcome_agreement_rejects_unpaired_batches():
+    a = pd.DataFrame({"env": ["p", "q"], "success": [True, False], "collisions": [0, 0]})
+    with pytest.raises(ValueError, match="same worlds in the same order"):
+        outcome_agreement(a, a.iloc[::-1])
+    with pytest.raises(ValueError, match="`b` lacks the columns \\['collisions'\\]"):
+        outcome_agreement(a, a.drop(columns="collisions"))
