@@ -27,6 +27,7 @@ __all__ = [
     "Scenario",
     "outcome_agreement",
     "outcome_rates",
+    "run_events",
     "run_on_worlds",
     "run_scenario",
 ]
@@ -377,3 +378,48 @@ def outcome_agreement(a, b, *, by="env") -> pd.DataFrame:
         n=("_s", "size"), same_success=("_s", "mean"), same_outcome=("_o", "mean")
     )
     return out.reset_index().astype({"n": np.int64})
+
+
+def run_events(scenario, run=0) -> pd.DataFrame:
+    """Return what happened in one run: crashes, collisions, take-overs and the end.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A finished scenario.
+    run : int
+        Which run of the batch.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per event, in time order: ``t`` (s), ``robot`` named by its role at the start
+        (``"leader"``, ``"follower"``; ``"follower 1"``, ... with several followers; ``"-"``
+        for the run's end), ``kind`` and ``detail`` as in
+        :attr:`formation.sim.SimResult.events`.
+
+    Raises
+    ------
+    ValueError
+        If ``run`` is not a run of the batch.
+
+    Examples
+    --------
+    >>> sc = run_scenario("open", leader="it2", follower="it2")
+    >>> run_events(sc).round(1).values.tolist()
+    [[50.4, '-', 'success', '']]
+    """
+    n_runs, n_robots = len(scenario.result.steps), scenario.result.roles.shape[-1]
+    if not (isinstance(run, int | np.integer) and 0 <= run < n_runs):
+        raise ValueError(f"`run` must be an integer in [0, {n_runs}), got {run!r}")
+    names = ["leader"] + [
+        "follower" if n_robots == 2 else f"follower {i}" for i in range(1, n_robots)
+    ]
+    ev = scenario.result.events
+    ev = ev[ev["run"] == run]
+    return pd.DataFrame({
+        "t": ev["t"].to_numpy(dtype=float),
+        "robot": [names[r] if r >= 0 else "-" for r in ev["robot"]],
+        "kind": ev["kind"].astype(str).to_numpy(),
+        "detail": ev["detail"].astype(str).to_numpy(),
+    })  # fmt: skip

@@ -3,11 +3,19 @@
 import numpy as np
 import pandas as pd
 import pytest
+from numpy.testing import assert_allclose
 from pandas.testing import assert_frame_equal
 
-from formation.experiments import outcome_agreement, outcome_rates, run_on_worlds, run_scenario
-from formation.sim import SimConfig
-from formation.world import jitter_world, load_world
+from formation.experiments import (
+    Scenario,
+    outcome_agreement,
+    outcome_rates,
+    run_events,
+    run_on_worlds,
+    run_scenario,
+)
+from formation.sim import ConstantController, SimConfig, simulate
+from formation.world import jitter_world, load_world, parse_world
 
 SHORT = SimConfig(t_max=15.0)
 
@@ -125,3 +133,38 @@ def test_outcome_agreement_rejects_unpaired_batches():
         outcome_agreement(a, a.iloc[::-1])
     with pytest.raises(ValueError, match="`b` lacks the columns \\['collisions'\\]"):
         outcome_agreement(a, a.drop(columns="collisions"))
+
+
+def _corridor():
+    """A 400 x 200 world with a thin wall at x = 300, the start at (100, 100) heading +x."""
+    return parse_world({
+        "name": "corridor", "description": "test", "size_px": [400, 200], "px_per_cm": 1.8,
+        "start": {"x": 100, "y": 100, "heading_deg": 0},
+        "target": {"x": 360, "y": 30, "radius": 10},
+        "walls": [{"points": [[300, 20], [300, 180]]}],
+    })  # fmt: skip
+
+
+def test_run_events_names_robots_by_their_starting_role():
+    # Both robots drive straight at 10 px/s (no acceleration limit). The leader's rim meets the
+    # wall when its centre reaches 300 - 17.5 px: after (282.5 - 100) / 10 = 18.25 s. The
+    # follower starts 70 px behind (a_d 60 + b 10) and meets the stopped leader when the
+    # centres are 35 px apart, at x = 247.5: after (247.5 - 30) / 10 = 21.75 s. The run
+    # stalls at the end of that control period.
+    world = _corridor()
+    drive = ConstantController(10.0, 0.0)
+    res = simulate(world, leader=drive, follower=drive, seeds=[0],
+                   config=SimConfig(t_max=40.0, accel_max=1e6))  # fmt: skip
+    sc = Scenario(world=world, leader="const", follower="const", controllers=None, result=res)
+    got = run_events(sc)
+    assert got[["robot", "kind"]].values.tolist() == [
+        ["leader", "crash"], ["follower", "robot-collision"], ["-", "stalled"]
+    ]  # fmt: skip
+    assert_allclose(got["t"], [18.25, 21.75, 21.8], atol=1e-6)
+
+
+@pytest.mark.parametrize("run", [-1, 1, 0.0], ids=["negative", "past-the-end", "float"])
+def test_run_events_rejects_bad_runs(run):
+    sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=0.5))
+    with pytest.raises(ValueError, match="`run` must be an integer in \\[0, 1\\)"):
+        run_events(sc, run)

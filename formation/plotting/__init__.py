@@ -6,7 +6,7 @@ function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
 
 from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, plot_fuzzy_variable
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
-from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_time_series
+from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_runs, plot_time_series
 from formation.plotting.world import (
     draw_grid,
     draw_robots,
@@ -29,5 +29,6 @@ __all__: list[str] = [
     "plot_fuzzy_variable",
     "plot_paths",
     "plot_run",
+    "plot_runs",
     "plot_time_series",
 ]

@@ -10,7 +10,7 @@ import numpy as np
 
 from formation.plotting.world import _axes, draw_trajectories, draw_world
 
-__all__ = ["EVENT_MARKERS", "plot_run", "plot_time_series"]
+__all__ = ["EVENT_MARKERS", "plot_run", "plot_runs", "plot_time_series"]
 
 #: How :func:`plot_run` marks events: kind -> (marker, colour, label).
 EVENT_MARKERS = {
@@ -84,6 +84,61 @@ def plot_run(scenario, run=0, ax=None, *, every=40, title=None, legend=True):
     if legend:
         ax.legend(loc="lower left", fontsize=7, framealpha=0.8)
     return ax
+
+
+def plot_runs(scenarios, run=0, axes=None, *, every=40, titles=None, legend=True):
+    """Draw the same run of several scenarios side by side, one axes each (:func:`plot_run`).
+
+    Parameters
+    ----------
+    scenarios : sequence of formation.experiments.Scenario
+        Finished scenarios, run with ``record=True``, e.g. one per controller pair on the same
+        worlds.
+    run : int
+        Which run of each batch.
+    axes : sequence of matplotlib.axes.Axes, optional
+        One per scenario; a new row of axes when omitted.
+    every : int
+        Draw the robots' discs every this many samples (0: none).
+    titles : sequence of str, optional
+        One per scenario; :func:`plot_run`'s default titles when omitted.
+    legend : bool
+        Add a legend to each axes.
+
+    Returns
+    -------
+    list of matplotlib.axes.Axes
+        The axes, in the order of ``scenarios``.
+
+    Raises
+    ------
+    ValueError
+        If ``axes`` or ``titles`` does not hold one entry per scenario.
+
+    Examples
+    --------
+    >>> from formation.experiments import run_scenario
+    >>> from formation.sim import SimConfig
+    >>> pair = [run_scenario("open", leader=k, follower=k, config=SimConfig(t_max=2.0))
+    ...         for k in ("it2", "t1-8")]
+    >>> [ax.get_title() for ax in plot_runs(pair)]
+    ['it2 / it2: timeout at 2.0 s', 't1-8 / t1-8: timeout at 2.0 s']
+    """
+    scenarios = list(scenarios)
+    if axes is None:
+        _, axes = plt.subplots(1, len(scenarios), figsize=(5 * len(scenarios), 4.6),
+                               squeeze=False)  # fmt: skip
+        axes = axes[0]
+    axes = list(np.ravel(axes))
+    titles = [None] * len(scenarios) if titles is None else list(titles)
+    for name, value in (("axes", axes), ("titles", titles)):
+        if len(value) != len(scenarios):
+            raise ValueError(
+                f"`{name}` must hold one entry per scenario ({len(scenarios)}), got {len(value)}"
+            )
+    for ax, scenario, title in zip(axes, scenarios, titles, strict=True):
+        plot_run(scenario, run, ax=ax, every=every, title=title, legend=legend)
+    return axes
 
 
 def plot_time_series(scenario, run=0, robot=0, *, quantities=("v", "omega_rpm"), axes=None,
