@@ -8,6 +8,7 @@ parts:
       - file: notebooks/01_kinematics
       - file: notebooks/02_fuzzy
       - file: notebooks/03_worlds
+      - file: notebooks/04_trajectories
   - caption: Accounting
     chapters:
       - file: book/scorecard
