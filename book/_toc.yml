@@ -9,6 +9,7 @@ parts:
       - file: notebooks/02_fuzzy
       - file: notebooks/03_worlds
       - file: notebooks/04_trajectories
+      - file: notebooks/05_fuzzy_vs_pid
   - caption: Accounting
     chapters:
       - file: book/scorecard

@@ -3,7 +3,10 @@
 This is the layer between the simulator and what the book and the command line show: it
 builds the controllers by kind (:func:`formation.controllers.make_controllers`), runs the batch
 and returns the simulation with a summary in the paper's terms (turn rates in rpm, Table 2's
-"data (total)").
+"data (total)"). :func:`run_scenario` runs one world for several seeds, :func:`run_on_worlds`
+one run per world (jittered copies, the figure worlds side by side) and :func:`run_batch` every
+seed in every world, as tables. :func:`outcome_rates` and :func:`outcome_agreement` count the
+outcomes of such batches, :func:`run_events` lists what happened in one run.
 
 References
 ----------
@@ -11,28 +14,31 @@ References
    Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
 """
 
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from formation._data import data_path
 from formation.controllers import ControllerSet, make_controllers
-from formation.sim import SimConfig, SimResult, simulate
+from formation.metrics import RAD_S_TO_RPM, robot_summary
+from formation.sim import Formation, SimConfig, SimResult, simulate
 from formation.world import World, load_world
 
 __all__ = [
+    "ROLE_COLUMNS",
     "SUMMARY_COLUMNS",
     "Scenario",
     "outcome_agreement",
     "outcome_rates",
+    "paper_claims",
+    "run_batch",
     "run_events",
     "run_on_worlds",
     "run_scenario",
+    "run_table",
 ]
-
-_RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 
 #: Summary columns, in order (see :meth:`Scenario.summary`).
 SUMMARY_COLUMNS = (
@@ -88,10 +94,26 @@ class Scenario:
             leader=self.leader,
             follower=self.follower,
             data_total=s["steps"],
-            max_abs_omega_rpm=s["max_abs_omega_rad_s"] * _RAD_S_TO_RPM,
-            omega_total_variation_rpm=s["omega_total_variation_rad_s"] * _RAD_S_TO_RPM,
+            max_abs_omega_rpm=s["max_abs_omega_rad_s"] * RAD_S_TO_RPM,
+            omega_total_variation_rpm=s["omega_total_variation_rad_s"] * RAD_S_TO_RPM,
         )
         return out[list(SUMMARY_COLUMNS)]
+
+    def robot_summary(self) -> pd.DataFrame:
+        """Return one row per run and robot: per-robot smoothness and formation keeping.
+
+        The columns of :func:`formation.metrics.robot_summary`, preceded by ``env`` (each
+        run's world), ``leader``, ``follower`` and ``seed``. Needs the trajectories
+        (``record=True``).
+        """
+        res = self.result
+        table = robot_summary(res, Formation.from_world(self.world, res.poses.shape[2] - 1))
+        runs = table["run"].to_numpy()
+        front = {"env": [self.run_world(r).name for r in runs], "leader": self.leader,
+                 "follower": self.follower, "seed": res.seeds[runs]}  # fmt: skip
+        for i, (name, value) in enumerate(front.items()):
+            table.insert(i, name, value)
+        return table
 
     def trajectory(self, run=0) -> pd.DataFrame:
         """Return one run's trajectory: ``t, robot, role, x, y, theta, v, omega`` per sample.
@@ -108,6 +130,24 @@ class Scenario:
             "theta": rec["theta"].to_numpy(), "v": rec["v"].to_numpy(),
             "omega": rec["omega"].to_numpy(),
         })  # fmt: skip
+
+
+def paper_claims() -> pd.DataFrame:
+    """Return the numbers the paper states in its text (``data/paper/claims.csv``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by ``quantity``, with columns ``value``, ``unit`` and ``where`` (the section
+        of [1]_ that states it).
+
+    Examples
+    --------
+    >>> claims = paper_claims()
+    >>> float(claims.loc["peak_abs_omega_it2", "value"]), claims.loc["peak_abs_omega_it2", "unit"]
+    (23.0, 'rpm')
+    """
+    return pd.read_csv(data_path("paper", "claims.csv"), comment="#").set_index("quantity")
 
 
 def _world(env) -> World:
@@ -166,15 +206,8 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     [['open', True, 0]]
     """
     world = _world(env)
-    config = SimConfig() if config is None else config
-    overrides = {}
-    if sensor_noise:
-        overrides["sensor"] = replace(config.sensor, noise_sigma=float(sensor_noise))
-    if actuator_noise:
-        overrides["actuator_noise"] = float(actuator_noise)
-    if leader_fails_at is not None:
-        overrides.update(leader_fails_at=float(leader_fails_at), leader_failure=leader_failure)
-    config = replace(config, **overrides)
+    config = _config(config, sensor_noise=sensor_noise, actuator_noise=actuator_noise,
+                     leader_fails_at=leader_fails_at, leader_failure=leader_failure)  # fmt: skip
     controllers = make_controllers(
         leader,
         follower,
@@ -191,8 +224,22 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
                     result=result)  # fmt: skip
 
 
-def run_on_worlds(worlds, *, leader, follower, seeds=None, config=None, rules="corrected",
-                  fou_scale=1.0, takeover=True, record=True) -> Scenario:  # fmt: skip
+def _config(config, *, sensor_noise, actuator_noise, leader_fails_at, leader_failure):
+    """``config`` (``SimConfig()`` by default) with the scenario's noise and failure."""
+    config = SimConfig() if config is None else config
+    overrides = {}
+    if sensor_noise:
+        overrides["sensor"] = replace(config.sensor, noise_sigma=float(sensor_noise))
+    if actuator_noise:
+        overrides["actuator_noise"] = float(actuator_noise)
+    if leader_fails_at is not None:
+        overrides.update(leader_fails_at=float(leader_fails_at), leader_failure=leader_failure)
+    return replace(config, **overrides)
+
+
+def run_on_worlds(worlds, *, leader, follower, seeds=None, config=None, sensor_noise=0.0,
+                  actuator_noise=0.0, rules="corrected", fou_scale=1.0, takeover=True,
+                  record=True) -> Scenario:  # fmt: skip
     """Run one pair of controllers on several worlds as one batch, one run per world.
 
     The batch form of :func:`run_scenario` for comparisons across worlds: the paper's figure
@@ -201,9 +248,9 @@ def run_on_worlds(worlds, *, leader, follower, seeds=None, config=None, rules="c
 
     Parameters
     ----------
-    worlds : sequence of World
-        One world per run, all of the same size; the formation (offset ``b``) is the first
-        world's.
+    worlds : sequence of str, path or World
+        One world per run (names, ``.toml`` paths or worlds), all of the same size and with
+        the same ``[formation]`` settings (one follower behind the leader).
     leader : {"it2", "t1-8", "t1-27", "pid"}
         The leader's controller.
     follower : {"it2", "t1-8", "t1-27", "pid", "desai"}
@@ -213,6 +260,8 @@ def run_on_worlds(worlds, *, leader, follower, seeds=None, config=None, rules="c
         when ``config`` has noise on.
     config : SimConfig, optional
         Simulation settings (noise, horizon, failures); ``SimConfig()`` when omitted.
+    sensor_noise, actuator_noise : float
+        As in :func:`run_scenario`: override the noise of ``config`` when non-zero.
     rules : {"corrected", "printed"}
         The reading of Table 1 (errata F12).
     fou_scale : float
@@ -230,8 +279,8 @@ def run_on_worlds(worlds, *, leader, follower, seeds=None, config=None, rules="c
     Raises
     ------
     ValueError
-        If ``worlds`` is empty, holds something other than worlds, or ``seeds`` does not give
-        one seed per world.
+        If ``worlds`` is empty, the worlds' formation settings differ, or ``seeds`` does not
+        give one seed per world.
 
     Notes
     -----
@@ -247,22 +296,132 @@ def run_on_worlds(worlds, *, leader, follower, seeds=None, config=None, rules="c
     >>> sc.summary()[["env", "outcome"]].values.tolist()
     [['open', 'timeout'], ['four-obstacles', 'timeout']]
     """
-    worlds = tuple(worlds)
-    if not worlds or not all(isinstance(w, World) for w in worlds):
-        kinds = sorted({type(w).__name__ for w in worlds})
-        raise ValueError(f"`worlds` must be a non-empty sequence of World, got {kinds}")
+    worlds = tuple(_world(w) for w in worlds)
+    if not worlds:
+        raise ValueError("`worlds` must not be empty, got none")
+    shared = worlds[0].formation
+    for w in worlds[1:]:
+        if w.formation != shared:
+            raise ValueError(
+                f"`worlds` must share their formation settings: {worlds[0].name!r} has "
+                f"{shared}, {w.name!r} has {w.formation}"
+            )
     seeds = list(range(len(worlds))) if seeds is None else [int(s) for s in seeds]
     if len(seeds) != len(worlds):
         raise ValueError(f"`seeds` must give one seed per world ({len(worlds)}), got {len(seeds)}")
-    config = SimConfig() if config is None else config
-    controllers = make_controllers(leader, follower, config=config, b=worlds[0].formation.b,
+    config = _config(config, sensor_noise=sensor_noise, actuator_noise=actuator_noise,
+                     leader_fails_at=None, leader_failure="stop")  # fmt: skip
+    controllers = make_controllers(leader, follower, config=config, b=shared.b,
                                    takeover=takeover, fou_scale=fou_scale,
                                    rules=rules)  # fmt: skip
     result = simulate(list(worlds), leader=controllers.leader, follower=controllers.follower,
                       supervisor=controllers.supervisor, seeds=seeds, config=config,
-                      record=record)  # fmt: skip
+                      formation=1, record=record)  # fmt: skip
     return Scenario(world=worlds[0], leader=leader, follower=follower,
                     controllers=controllers, result=result, worlds=worlds)  # fmt: skip
+
+
+def run_batch(envs, *, leader, follower, seeds=(0,), config=None, sensor_noise=0.0,
+              actuator_noise=0.0, rules="corrected", fou_scale=1.0,
+              takeover=True) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
+    """Run one leader and follower kind in several worlds, every seed in every world, at once.
+
+    One batched simulation (:func:`run_on_worlds`) holds ``len(envs) * len(seeds)`` runs, so
+    the cost is that of the longest run rather than the sum; each run is the same, bit for
+    bit, as the same world and seed under :func:`run_scenario` (each run draws its noise from
+    its own seed).
+
+    Parameters
+    ----------
+    envs : sequence of str, path or World
+        The worlds; they must share their ``[formation]`` settings (one follower behind the
+        leader at the same ``a_d``, ``phi_d``, ``b``).
+    leader, follower, seeds, config, sensor_noise, actuator_noise, rules, fou_scale, takeover
+        As in :func:`run_scenario` (one follower).
+
+    Returns
+    -------
+    summary : pandas.DataFrame
+        One row per world and seed, world by world in the order of ``envs``, with the
+        columns of :data:`SUMMARY_COLUMNS` (``run`` numbers the runs of the batch).
+    robots : pandas.DataFrame
+        One row per run and robot: ``env``, ``leader``, ``follower``, ``seed`` and the columns
+        of :func:`formation.metrics.robot_summary`.
+
+    Raises
+    ------
+    ValueError
+        If ``envs`` or ``seeds`` is empty or the worlds' formation settings differ.
+
+    Examples
+    --------
+    >>> summary, robots = run_batch(["open", "open"], leader="it2", follower="it2",
+    ...                             config=SimConfig(t_max=2.0))
+    >>> summary[["env", "outcome"]].values.tolist(), len(robots)
+    ([['open', 'timeout'], ['open', 'timeout']], 4)
+    """
+    worlds = [_world(env) for env in envs]
+    seeds = [int(s) for s in seeds]
+    if not worlds or not seeds:
+        raise ValueError(f"`envs` and `seeds` must not be empty, got {len(worlds)} and {seeds}")
+    batch = run_on_worlds([w for w in worlds for _ in seeds], leader=leader,
+                          follower=follower, seeds=seeds * len(worlds), config=config,
+                          sensor_noise=sensor_noise, actuator_noise=actuator_noise,
+                          rules=rules, fou_scale=fou_scale, takeover=takeover)  # fmt: skip
+    return batch.summary(), batch.robot_summary()
+
+
+#: Per-robot columns that :func:`run_table` adds once per role.
+ROLE_COLUMNS = ("max_abs_omega_rpm", "omega_total_variation_rpm", "omega_rate_rms_rad_s2",
+                "turn_cycle_samples")  # fmt: skip
+
+
+def run_table(summary, robots) -> pd.DataFrame:
+    """Join run summaries with their per-robot metrics: one row per run, one column per role.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        Run summaries (:meth:`Scenario.summary` or :func:`run_batch`), possibly concatenated
+        from several scenarios.
+    robots : pandas.DataFrame
+        The matching per-robot rows (:meth:`Scenario.robot_summary` or :func:`run_batch`),
+        one leader and one follower per run.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``summary``'s columns, then ``leader_<c>`` and ``follower_<c>`` for every ``c`` of
+        :data:`ROLE_COLUMNS`, then the follower's ``intact_s`` and
+        ``formation_rmse_intact_px``. Runs are matched on ``env``, ``leader``, ``follower``
+        and ``seed``.
+
+    Raises
+    ------
+    ValueError
+        If a run has other than one leader and one follower, or a run of ``summary`` has no
+        robots.
+
+    Examples
+    --------
+    >>> sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=2.0))
+    >>> t = run_table(sc.summary(), sc.robot_summary())
+    >>> [c for c in t.columns if c.startswith("follower_")][:2]
+    ['follower_max_abs_omega_rpm', 'follower_omega_total_variation_rpm']
+    """
+    keys = ["env", "leader", "follower", "seed"]
+    counts = robots.groupby([*keys, "role"]).size().unstack("role")
+    if not ({"leader", "follower"} <= set(counts.columns)) or (counts != 1).to_numpy().any():
+        raise ValueError("`robots` must hold one leader and one follower per run")
+    wide = robots.pivot(index=keys, columns="role", values=list(ROLE_COLUMNS))
+    wide.columns = [f"{role}_{name}" for name, role in wide.columns]
+    order = [f"{role}_{c}" for c in ROLE_COLUMNS for role in ("leader", "follower")]
+    intact = robots[robots["role"] == "follower"].set_index(keys)
+    wide = wide[order].join(intact[["intact_s", "formation_rmse_intact_px"]])
+    out = summary.merge(wide, left_on=keys, right_index=True, how="left", validate="one_to_one")
+    if out[order[0]].isna().any():
+        raise ValueError("`summary` has runs without robots in `robots`")
+    return out
 
 
 def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:
