@@ -8,6 +8,7 @@ parts:
       - file: notebooks/01_kinematics
       - file: notebooks/02_fuzzy
       - file: notebooks/03_worlds
+      - file: notebooks/04_trajectories
       - file: notebooks/05_fuzzy_vs_pid
       - file: notebooks/06_leader_failure
       - file: notebooks/07_table2

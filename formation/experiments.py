@@ -3,7 +3,10 @@
 This is the layer between the simulator and what the book and the command line show: it
 builds the controllers by kind (:func:`formation.controllers.make_controllers`), runs the batch
 and returns the simulation with a summary in the paper's terms (turn rates in rpm, Table 2's
-"data (total)").
+"data (total)"). :func:`run_scenario` runs one world for several seeds, :func:`run_on_worlds`
+one run per world (jittered copies, the figure worlds side by side) and :func:`run_batch` every
+seed in every world, as tables. :func:`outcome_rates` and :func:`outcome_agreement` count the
+outcomes of such batches, :func:`run_events` lists what happened in one run.
 
 References
 ----------
@@ -14,6 +17,7 @@ References
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from formation._data import data_path
@@ -27,8 +31,12 @@ __all__ = [
     "ROLE_COLUMNS",
     "SUMMARY_COLUMNS",
     "Scenario",
+    "outcome_agreement",
+    "outcome_rates",
     "paper_claims",
     "run_batch",
+    "run_events",
+    "run_on_worlds",
     "run_scenario",
     "run_table",
 ]
@@ -97,8 +105,9 @@ class Scenario:
     def robot_summary(self) -> pd.DataFrame:
         """Return one row per run and robot: per-robot smoothness and formation keeping.
 
-        The columns of :func:`formation.metrics.robot_summary`, preceded by ``env``,
-        ``leader``, ``follower`` and ``seed``. Needs the trajectories (``record=True``).
+        The columns of :func:`formation.metrics.robot_summary`, preceded by ``env`` (each
+        run's world), ``leader``, ``follower`` and ``seed``. Needs the trajectories
+        (``record=True``).
         """
         res = self.result
         formation = self.formation
@@ -277,14 +286,85 @@ def _config(config, *, sensor_noise, actuator_noise, leader_fails_at, leader_fai
     return replace(config, **overrides)
 
 
+def run_on_worlds(worlds, *, leader, follower, seeds=None, config=None, sensor_noise=0.0,
+                  actuator_noise=0.0, rules="corrected", fou_scale=1.0, takeover=True,
+                  record=True) -> Scenario:  # fmt: skip
+    """Run one pair of controllers on several worlds as one batch, one run per world.
+
+    The batch form of :func:`run_scenario` for comparisons across worlds: the paper's figure
+    worlds side by side, or jittered copies of one world (:func:`formation.world.jitter_world`)
+    to see whether a single run's outcome holds when the obstacles move a little.
+
+    Parameters
+    ----------
+    worlds : sequence of str, path or World
+        One world per run (names, ``.toml`` paths or worlds), all of the same size and with
+        the same ``[formation]`` settings (one follower behind the leader).
+    leader : {"it2", "t1-8", "t1-27", "pid"}
+        The leader's controller.
+    follower : {"it2", "t1-8", "t1-27", "pid", "desai"}
+        The followers' controller.
+    seeds : sequence of int, optional
+        One seed per world; ``0, 1, ..., len(worlds) - 1`` when omitted. Seeds matter only
+        when ``config`` has noise on.
+    config : SimConfig, optional
+        Simulation settings (noise, horizon, failures); ``SimConfig()`` when omitted.
+    sensor_noise, actuator_noise : float
+        As in :func:`run_scenario`: override the noise of ``config`` when non-zero.
+    rules : {"corrected", "printed"}
+        The reading of Table 1 (errata F12).
+    fou_scale : float
+        Width of the IT2 controllers' footprints of uncertainty (0: type-1 sets).
+    takeover : bool
+        Whether followers take over from a failed leader.
+    record : bool
+        Keep the trajectories (needed to draw a run).
+
+    Returns
+    -------
+    Scenario
+        With ``worlds`` holding each run's world; ``summary()["env"]`` names each run's world.
+
+    Raises
+    ------
+    ValueError
+        If ``worlds`` is empty, the worlds' formation settings differ, or ``seeds`` does not
+        give one seed per world.
+
+    Notes
+    -----
+    The simulator steps all runs together (:func:`formation.sim.simulate`), so a batch of
+    worlds costs far less than as many single runs; every run is the same as it would be
+    alone (the simulator's results are bit-identical across batch sizes).
+
+    Examples
+    --------
+    >>> from formation.world import load_world
+    >>> sc = run_on_worlds([load_world("open"), load_world("four-obstacles")],
+    ...                    leader="it2", follower="it2", config=SimConfig(t_max=5.0))
+    >>> sc.summary()[["env", "outcome"]].values.tolist()
+    [['open', 'timeout'], ['four-obstacles', 'timeout']]
+    """
+    worlds = list(worlds)
+    if not worlds:
+        raise ValueError("`worlds` must not be empty, got none")
+    seeds = list(range(len(worlds))) if seeds is None else [int(s) for s in seeds]
+    if len(seeds) != len(worlds):
+        raise ValueError(f"`seeds` must give one seed per world ({len(worlds)}), got {len(seeds)}")
+    return run_scenario(worlds, leader=leader, follower=follower, seeds=seeds, config=config,
+                        sensor_noise=sensor_noise, actuator_noise=actuator_noise, rules=rules,
+                        fou_scale=fou_scale, takeover=takeover, record=record)  # fmt: skip
+
+
 def run_batch(envs, *, leader, follower, seeds=(0,), config=None, sensor_noise=0.0,
               actuator_noise=0.0, rules="corrected", fou_scale=1.0,
               takeover=True) -> tuple[pd.DataFrame, pd.DataFrame]:  # fmt: skip
     """Run one leader and follower kind in several worlds, every seed in every world, at once.
 
-    One batched simulation holds ``len(envs) * len(seeds)`` runs, so the cost is that of the
-    longest run rather than the sum; each run is the same, bit for bit, as the same world
-    and seed under :func:`run_scenario` (each run draws its noise from its own seed).
+    One batched simulation (:func:`run_on_worlds`) holds ``len(envs) * len(seeds)`` runs, so
+    the cost is that of the longest run rather than the sum; each run is the same, bit for
+    bit, as the same world and seed under :func:`run_scenario` (each run draws its noise from
+    its own seed).
 
     Parameters
     ----------
@@ -379,3 +459,163 @@ def run_table(summary, robots) -> pd.DataFrame:
     if out[order[0]].isna().any():
         raise ValueError("`summary` has runs without robots in `robots`")
     return out
+
+
+def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:
+    """Return success and collision rates of a batch of runs, per group.
+
+    Parameters
+    ----------
+    summary : pandas.DataFrame
+        Rows of :meth:`Scenario.summary` (several scenarios concatenated are fine). A jittered
+        world's name ``"<name>~jitter"`` counts as ``<name>``.
+    by : sequence of str
+        Summary columns to group on.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group, sorted as the groups first appear: the ``by`` columns, then
+        ``n`` (runs), ``success_rate`` (the current leader reached the target),
+        ``clean_success_rate`` (it did and no robot collided), ``collision_rate`` (runs in
+        which at least one robot collided with the world or a robot) and
+        ``leader_crash_rate`` (runs in which a leader crashed or failed).
+
+    Raises
+    ------
+    ValueError
+        If ``summary`` is empty or lacks a column needed.
+
+    Examples
+    --------
+    >>> rows = pd.DataFrame({"env": ["oval~jitter", "oval~jitter", "open"],
+    ...                      "success": [True, False, True], "collisions": [0, 2, 0],
+    ...                      "leader_failed": [False, True, False]})
+    >>> outcome_rates(rows, by=["env"]).values.tolist()
+    [['oval', 2, 0.5, 0.5, 0.5, 0.5], ['open', 1, 1.0, 1.0, 0.0, 0.0]]
+    """
+    by = list(by)
+    needed = [*by, "success", "collisions", "leader_failed"]
+    missing = [c for c in needed if c not in summary.columns]
+    if missing:
+        raise ValueError(f"`summary` lacks the columns {missing}")
+    if summary.empty:
+        raise ValueError("`summary` must hold at least one run, got none")
+    s = summary.copy()
+    if "env" in s.columns:
+        s["env"] = s["env"].astype(str).str.split("~").str[0]
+    collided = s["collisions"].to_numpy() > 0
+    s = s.assign(
+        _success=s["success"].astype(float),
+        _clean=(s["success"].to_numpy(dtype=bool) & ~collided).astype(float),
+        _collided=collided.astype(float),
+        _crash=s["leader_failed"].astype(float),
+    )
+    out = s.groupby(by, sort=False).agg(
+        n=("_success", "size"),
+        success_rate=("_success", "mean"),
+        clean_success_rate=("_clean", "mean"),
+        collision_rate=("_collided", "mean"),
+        leader_crash_rate=("_crash", "mean"),
+    )
+    return out.reset_index().astype({"n": np.int64})
+
+
+def outcome_agreement(a, b, *, by="env") -> pd.DataFrame:
+    """Return how often two controllers had the same outcome on the same worlds, per group.
+
+    Parameters
+    ----------
+    a, b : pandas.DataFrame
+        Summaries (:meth:`Scenario.summary`) of two batches run on the same worlds in the
+        same order: row ``i`` of ``a`` and row ``i`` of ``b`` are the same world. A jittered
+        world's name ``"<name>~jitter"`` counts as ``<name>``.
+    by : str
+        The column naming a run's group (the same in both).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group, in order of first appearance: ``by``, ``n`` (pairs of runs),
+        ``same_success`` (fraction of pairs where both succeeded or both did not) and
+        ``same_outcome`` (both agree on success and on whether any robot collided).
+
+    Raises
+    ------
+    ValueError
+        If the two summaries differ in length or in their ``by`` column, or lack a column.
+
+    Examples
+    --------
+    >>> a = pd.DataFrame({"env": ["x", "x", "y"], "success": [True, False, True],
+    ...                   "collisions": [0, 2, 0]})
+    >>> b = a.assign(collisions=[1, 2, 0])
+    >>> outcome_agreement(a, b).values.tolist()
+    [['x', 2, 1.0, 0.5], ['y', 1, 1.0, 1.0]]
+    """
+    for name, s in (("a", a), ("b", b)):
+        missing = [c for c in (by, "success", "collisions") if c not in s.columns]
+        if missing:
+            raise ValueError(f"`{name}` lacks the columns {missing}")
+    group = a[by].astype(str).str.split("~").str[0].to_numpy()
+    other = b[by].astype(str).str.split("~").str[0].to_numpy()
+    if len(a) != len(b) or not np.array_equal(group, other):
+        raise ValueError(
+            f"`a` and `b` must hold the same worlds in the same order, got {len(a)} and "
+            f"{len(b)} rows"
+        )
+    same_success = a["success"].to_numpy(dtype=bool) == b["success"].to_numpy(dtype=bool)
+    same_crash = (a["collisions"].to_numpy() > 0) == (b["collisions"].to_numpy() > 0)
+    frame = pd.DataFrame({
+        by: group, "_s": same_success.astype(float),
+        "_o": (same_success & same_crash).astype(float),
+    })  # fmt: skip
+    out = frame.groupby(by, sort=False).agg(
+        n=("_s", "size"), same_success=("_s", "mean"), same_outcome=("_o", "mean")
+    )
+    return out.reset_index().astype({"n": np.int64})
+
+
+def run_events(scenario, run=0) -> pd.DataFrame:
+    """Return what happened in one run: crashes, collisions, take-overs and the end.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        A finished scenario.
+    run : int
+        Which run of the batch.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per event, in time order: ``t`` (s), ``robot`` named by its role at the start
+        (``"leader"``, ``"follower"``; ``"follower 1"``, ... with several followers; ``"-"``
+        for the run's end), ``kind`` and ``detail`` as in
+        :attr:`formation.sim.SimResult.events`.
+
+    Raises
+    ------
+    ValueError
+        If ``run`` is not a run of the batch.
+
+    Examples
+    --------
+    >>> sc = run_scenario("open", leader="it2", follower="it2")
+    >>> run_events(sc).round(1).values.tolist()
+    [[50.4, '-', 'success', '']]
+    """
+    n_runs, n_robots = len(scenario.result.steps), scenario.result.roles.shape[-1]
+    if not (isinstance(run, int | np.integer) and 0 <= run < n_runs):
+        raise ValueError(f"`run` must be an integer in [0, {n_runs}), got {run!r}")
+    names = ["leader"] + [
+        "follower" if n_robots == 2 else f"follower {i}" for i in range(1, n_robots)
+    ]
+    ev = scenario.result.events
+    ev = ev[ev["run"] == run]
+    return pd.DataFrame({
+        "t": ev["t"].to_numpy(dtype=float),
+        "robot": [names[r] if r >= 0 else "-" for r in ev["robot"]],
+        "kind": ev["kind"].astype(str).to_numpy(),
+        "detail": ev["detail"].astype(str).to_numpy(),
+    })  # fmt: skip

@@ -4,14 +4,27 @@ tables, the paper's claims."""
 from dataclasses import replace
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
+from pandas.testing import assert_frame_equal
 
-from formation.experiments import ROLE_COLUMNS, paper_claims, run_batch, run_scenario, run_table
+from formation.experiments import (
+    ROLE_COLUMNS,
+    Scenario,
+    outcome_agreement,
+    outcome_rates,
+    paper_claims,
+    run_batch,
+    run_events,
+    run_on_worlds,
+    run_scenario,
+    run_table,
+)
 from formation.plotting import plot_run
-from formation.sim import Formation, SimConfig
-from formation.world import load_world
+from formation.sim import ConstantController, Formation, SimConfig, simulate
+from formation.world import jitter_world, load_world, parse_world
 
 SHORT = SimConfig(t_max=15.0)
 
@@ -151,3 +164,155 @@ def test_run_scenario_rejects_worlds_of_different_formations():
     wider = replace(w, name="open-wider", formation=replace(w.formation, a_d=80.0))
     with pytest.raises(ValueError, match=r"`env`'s worlds must share their formation"):
         run_scenario([w, wider], seeds=[0, 1], **KW)
+
+
+def test_run_on_worlds_equals_one_scenario_per_world():
+    # The batch must give every run exactly what run_scenario gives on that world alone.
+    worlds = [load_world("four-obstacles"), jitter_world(load_world("circle"),
+                                                         np.random.default_rng(3))]  # fmt: skip
+    batch = run_on_worlds(worlds, leader="t1-8", follower="t1-8", config=SHORT)
+    for run, world in enumerate(worlds):
+        alone = run_scenario(world, leader="t1-8", follower="t1-8", config=SHORT, seeds=[run])
+        got = batch.summary().iloc[[run]].drop(columns="run").reset_index(drop=True)
+        want = alone.summary().drop(columns="run")
+        assert_frame_equal(got, want, obj=f"run {run} ({world.name})")
+        n = int(alone.result.steps[0]) + 1
+        np.testing.assert_array_equal(batch.result.poses[:n, run], alone.result.poses[:n, 0])
+
+
+def test_run_on_worlds_keeps_each_runs_world():
+    worlds = [load_world("open"), jitter_world(load_world("oval"), np.random.default_rng(0))]
+    sc = run_on_worlds(worlds, leader="it2", follower="it2", config=SimConfig(t_max=1.0))
+    assert sc.summary()["env"].tolist() == ["open", "oval~jitter"]
+    assert sc.run_world(1) is worlds[1] and sc.run_world(0) is worlds[0]
+
+
+def test_run_on_worlds_passes_the_rule_reading():
+    # Table 1 as printed and as corrected differ in rule 7 (errata F12), so the controllers
+    # the batch built must differ in that reading and only there.
+    w = [load_world("open")]
+    printed = run_on_worlds(w, leader="it2", follower="it2", rules="printed",
+                            config=SimConfig(t_max=1.0))  # fmt: skip
+    corrected = run_on_worlds(w, leader="it2", follower="it2", config=SimConfig(t_max=1.0))
+    # Far-far-near (only the right side near): the corrected rule 7 turns left, away from
+    # it (omega > 0, counter-clockwise); the printed one goes straight.
+    ranges = np.array([300.0, 300.0, 0.0])
+    _, omega_printed = printed.controllers.leader.avoid(ranges)
+    _, omega_corrected = corrected.controllers.leader.avoid(ranges)
+    assert omega_corrected > 0.5 > abs(omega_printed)
+
+
+@pytest.mark.parametrize(
+    ("worlds", "seeds", "message"),
+    [
+        ("none", None, "`worlds` must not be empty"),
+        ("mixed", None, "`env`'s worlds must share their formation settings"),
+        ("one", [0, 1], "`seeds` must give one seed per world \\(1\\), got 2"),
+    ],
+    ids=["empty", "mixed-formations", "seeds"],
+)
+def test_run_on_worlds_rejects_bad_arguments(worlds, seeds, message):
+    w = load_world("open")
+    wider = replace(w, name="open-wider", formation=replace(w.formation, a_d=80.0))
+    worlds = {"none": [], "mixed": [w, wider], "one": [w]}[worlds]
+    with pytest.raises(ValueError, match=message):
+        run_on_worlds(worlds, leader="it2", follower="it2", seeds=seeds)
+
+
+def test_outcome_rates_counts_by_hand():
+    # Eight runs, two groups, counted by hand below.
+    rows = pd.DataFrame({
+        "env": ["a~jitter"] * 5 + ["b"] * 3,
+        "leader": ["it2"] * 8,
+        "success":       [True, True, False, True, False, True, True, False],
+        "collisions":    [0,    1,    2,     0,    1,     0,    0,    0],
+        "leader_failed": [False, True, True, False, False, False, False, False],
+    })  # fmt: skip
+    got = outcome_rates(rows, by=["env", "leader"])
+    want = pd.DataFrame({
+        "env": ["a", "b"], "leader": ["it2", "it2"], "n": [5, 3],
+        "success_rate": [3 / 5, 2 / 3],
+        "clean_success_rate": [2 / 5, 2 / 3],  # a: runs 0 and 3; b: runs 5 and 6
+        "collision_rate": [3 / 5, 0.0],
+        "leader_crash_rate": [2 / 5, 0.0],
+    })  # fmt: skip
+    assert_frame_equal(got, want)
+
+
+def test_outcome_rates_on_a_real_batch():
+    sc = run_on_worlds([load_world("open")] * 2, leader="it2", follower="it2",
+                       config=SimConfig(t_max=60.0))  # fmt: skip
+    got = outcome_rates(sc.summary())
+    assert got[["env", "leader", "follower", "n"]].values.tolist() == [["open", "it2", "it2", 2]]
+    assert got.success_rate.item() == 1.0 and got.collision_rate.item() == 0.0
+
+
+@pytest.mark.parametrize(
+    ("frame", "message"),
+    [
+        (pd.DataFrame({"env": ["a"], "success": [True]}), "lacks the columns"),
+        (pd.DataFrame(columns=["env", "success", "collisions", "leader_failed"]), "at least one"),
+    ],
+    ids=["columns", "empty"],
+)
+def test_outcome_rates_rejects_bad_summaries(frame, message):
+    with pytest.raises(ValueError, match=message):
+        outcome_rates(frame, by=["env"])
+
+
+def test_outcome_agreement_counts_by_hand():
+    a = pd.DataFrame({
+        "env": ["p~jitter"] * 4 + ["q~jitter"] * 2,
+        "success":    [True, True, False, False, True, False],
+        "collisions": [0,    0,    3,     1,     0,    0],
+    })  # fmt: skip
+    b = a.assign(success=[True, False, False, False, True, True], collisions=[1, 0, 2, 0, 0, 0])
+    got = outcome_agreement(a, b)
+    # p: same success in runs 0, 2, 3; same success and collision flag only in run 2.
+    # q: same success in run 4 only, which also agrees on collisions.
+    want = pd.DataFrame({"env": ["p", "q"], "n": [4, 2], "same_success": [0.75, 0.5],
+                         "same_outcome": [0.25, 0.5]})  # fmt: skip
+    assert_frame_equal(got, want)
+
+
+def test_outcome_agreement_rejects_unpaired_batches():
+    a = pd.DataFrame({"env": ["p", "q"], "success": [True, False], "collisions": [0, 0]})
+    with pytest.raises(ValueError, match="same worlds in the same order"):
+        outcome_agreement(a, a.iloc[::-1])
+    with pytest.raises(ValueError, match="`b` lacks the columns \\['collisions'\\]"):
+        outcome_agreement(a, a.drop(columns="collisions"))
+
+
+def _corridor():
+    """A 400 x 200 world with a thin wall at x = 300, the start at (100, 100) heading +x."""
+    return parse_world({
+        "name": "corridor", "description": "test", "size_px": [400, 200], "px_per_cm": 1.8,
+        "start": {"x": 100, "y": 100, "heading_deg": 0},
+        "target": {"x": 360, "y": 30, "radius": 10},
+        "walls": [{"points": [[300, 20], [300, 180]]}],
+    })  # fmt: skip
+
+
+def test_run_events_names_robots_by_their_starting_role():
+    # Both robots drive straight at 10 px/s (no acceleration limit). The leader's rim meets the
+    # wall when its centre reaches 300 - 17.5 px: after (282.5 - 100) / 10 = 18.25 s. The
+    # follower starts 70 px behind (a_d 60 + b 10) and meets the stopped leader when the
+    # centres are 35 px apart, at x = 247.5: after (247.5 - 30) / 10 = 21.75 s. The run
+    # stalls at the end of that control period.
+    world = _corridor()
+    drive = ConstantController(10.0, 0.0)
+    res = simulate(world, leader=drive, follower=drive, seeds=[0],
+                   config=SimConfig(t_max=40.0, accel_max=1e6))  # fmt: skip
+    sc = Scenario(world=world, leader="const", follower="const", controllers=None, result=res)
+    got = run_events(sc)
+    assert got[["robot", "kind"]].values.tolist() == [
+        ["leader", "crash"], ["follower", "robot-collision"], ["-", "stalled"]
+    ]  # fmt: skip
+    assert_allclose(got["t"], [18.25, 21.75, 21.8], atol=1e-6)
+
+
+@pytest.mark.parametrize("run", [-1, 1, 0.0], ids=["negative", "past-the-end", "float"])
+def test_run_events_rejects_bad_runs(run):
+    sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=0.5))
+    with pytest.raises(ValueError, match="`run` must be an integer in \\[0, 1\\)"):
+        run_events(sc, run)

@@ -16,7 +16,7 @@ from formation.plotting.fuzzy import (
 )
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
-from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_time_series
+from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_runs, plot_time_series
 from formation.plotting.world import (
     draw_grid,
     draw_robots,
@@ -49,6 +49,7 @@ __all__: list[str] = [
     "plot_loop_bode",
     "plot_paths",
     "plot_run",
+    "plot_runs",
     "plot_step_responses",
     "plot_time_series",
 ]
