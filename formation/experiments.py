@@ -11,6 +11,7 @@ References
    Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
 """
 
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -210,6 +211,9 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
 def _config(config, *, sensor_noise, actuator_noise, leader_fails_at, leader_failure):
     """``config`` (``SimConfig()`` by default) with the scenario's noise and failure."""
     config = SimConfig() if config is None else config
+    for name, value in (("sensor_noise", sensor_noise), ("actuator_noise", actuator_noise)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"`{name}` must be finite and non-negative, got {value!r}")
     overrides = {}
     if sensor_noise:
         overrides["sensor"] = replace(config.sensor, noise_sigma=float(sensor_noise))

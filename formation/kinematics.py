@@ -218,14 +218,12 @@ def unicycle_step(pose, *, v, omega, dt):
     >>> unicycle_step([0.0, 0.0, 0.0], v=1.0, omega=np.pi / 2, dt=1.0).round(6)
     array([0.63662 , 0.63662 , 1.570796])
     """
-    pose = np.asarray(pose, dtype=float)
-    if pose.ndim == 0 or pose.shape[-1] != 3:
-        raise ValueError(f"`pose` must have shape (..., 3), got shape {pose.shape}")
+    pose = _pose("pose", pose)
     dt = np.asarray(dt, dtype=float)
     if not np.all(np.isfinite(dt)) or np.any(dt < 0):
         raise ValueError(f"`dt` must be finite and non-negative, got {dt}")
-    v = np.asarray(v, dtype=float)
-    omega = np.asarray(omega, dtype=float)
+    v = _finite("v", v)
+    omega = _finite("omega", omega)
     _batch_shape({"pose": pose.shape[:-1], "v": v.shape, "omega": omega.shape, "dt": dt.shape})
     x, y, theta = pose[..., 0], pose[..., 1], pose[..., 2]
     half_turn = 0.5 * omega * dt

@@ -253,6 +253,8 @@ def read_ranges(world, poses, *, sensor=SensorModel(), radius=constants.ROBOT_RA
     poses = np.asarray(poses, dtype=float)
     if poses.ndim < 2 or poses.shape[-1] != 3:
         raise ValueError(f"`poses` must have shape (..., N, 3), got shape {poses.shape}")
+    if not np.isfinite(poses).all():
+        raise ValueError(f"`poses` must be finite, got {poses[~np.isfinite(poses)][:3]} in it")
     batch, n = poses.shape[:-2], poses.shape[-2]
     flat = poses.reshape(-1, n, 3)
     pres = np.ones(flat.shape[:2], dtype=bool) if present is None else (

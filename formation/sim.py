@@ -716,6 +716,16 @@ def _as_worlds(world_or_worlds, n_runs):
     return worlds
 
 
+def _checked_seeds(seeds):
+    """The seeds as a list of ints; ValueError unless non-negative integers, at least one."""
+    arr = np.atleast_1d(np.asarray(seeds))
+    if arr.size == 0:
+        raise ValueError("`seeds` must hold at least one seed, got none")
+    if arr.ndim != 1 or arr.dtype.kind not in "iu" or (arr < 0).any():
+        raise ValueError(f"`seeds` must be non-negative integers, got {np.asarray(seeds)!r}")
+    return [int(s) for s in arr]
+
+
 def _check_commands(v, omega, shape, role):
     out = []
     for name, arr in (("v", v), ("omega", omega)):
@@ -834,9 +844,7 @@ def simulate(
     config = SimConfig() if config is None else config
     if not isinstance(config, SimConfig):
         raise TypeError(f"`config` must be a SimConfig, got {type(config).__name__}")
-    seeds = [int(s) for s in np.atleast_1d(np.asarray(seeds))]
-    if not seeds:
-        raise ValueError("`seeds` must hold at least one seed, got none")
+    seeds = _checked_seeds(seeds)
     n_runs = len(seeds)
     worlds = _as_worlds(world_or_worlds, n_runs)
     if isinstance(formation, int):

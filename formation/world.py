@@ -60,6 +60,12 @@ __all__ = [
 #: polygon departs from an ellipse of semi-axis 80 px by at most 80 (1 - cos(pi/32)) = 0.39 px.
 DEFAULT_ELLIPSE_SEGMENTS = 32
 
+
+MAX_SIZE_PX = 5000.0
+
+#: Cells of the grid on which :func:`parse_world` checks that the target can be reached.
+_REACH_CELLS = 500_000
+
 #: Tolerance, px^4, on ``sn (den - sn) >= 0``, the test that a ray meets a segment between its
 #: ends (``s`` in [0, 1]): a ray through a shared polygon vertex must not slip between two edges
 #: by round-off. For a segment of length L it admits ``s`` outside [0, 1] by about 1e-9 / L^2.
@@ -322,7 +328,9 @@ class _Checker:
         for key in data:
             if key not in allowed:
                 where = f"{fld}.{key}" if fld else key
-                self.fail(where, f"is not a known field (known: {sorted(allowed)})", data[key])
+                hint = _unit_hint(key, allowed)
+                rule = f"is not a known field (known: {sorted(allowed)})"
+                self.fail(where, hint or rule, data[key])
         for key in required:
             if key not in data:
                 where = f"{fld}.{key}" if fld else key
@@ -362,6 +370,23 @@ class _Checker:
         return items
 
 
+#: Unit suffixes of environment-file fields; a field given in another unit is named as such.
+_UNIT_SUFFIXES = ("_px", "_deg", "_rad", "_cm", "_mm", "_m", "_in")
+
+
+def _unit_hint(key, allowed):
+    """A message for a field written in the wrong unit (``heading_rad`` for ``heading_deg``)."""
+    for suffix in _UNIT_SUFFIXES:
+        if key.endswith(suffix):
+            stem = key[: -len(suffix)]
+            for known in sorted(allowed):
+                if known != key and (known == stem or known.startswith(stem + "_")):
+                    unit = known[len(stem) + 1 :] or "the file's unit"
+                    return (f"is in the wrong unit ({suffix[1:]}): this field is `{known}`, "
+                            f"in {unit}")  # fmt: skip
+    return None
+
+
 def _rectangle_polygon(center, size, angle):
     w, h = size
     corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2.0
@@ -377,7 +402,7 @@ def _ellipse_polygon(center, semi_axes, angle, n):
     return pts @ np.array([[c, s], [-s, c]]) + np.asarray(center)
 
 
-def parse_world(data: dict, *, source: str = "<memory>") -> World:
+def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool = True) -> World:
     """Build and validate a :class:`World` from the content of an environment file.
 
     Parameters
@@ -389,6 +414,9 @@ def parse_world(data: dict, *, source: str = "<memory>") -> World:
         ``polygons``, ``ellipses``).
     source : str
         The file name to quote in error messages.
+    require_reachable : bool
+        Refuse a target that a robot cannot reach from the start (see Notes); True by
+        default. Pass False for a world meant for geometry only (a closed wall, say).
 
     Returns
     -------
@@ -398,10 +426,26 @@ def parse_world(data: dict, *, source: str = "<memory>") -> World:
     Raises
     ------
     ValueError
-        On an unknown key, a missing field, a wrong type, a non-positive size or radius, a
-        point outside the area, a start pose (leader or derived follower) whose disc overlaps
-        geometry, or a target outside the area, inside an obstacle, or so close to one that a
-        robot cannot sit on it. The message starts with ``source`` and names the field.
+        On an unknown key (a field in the wrong unit, e.g. ``heading_rad``, is named as
+        such), a missing field, a wrong type, a non-positive size or radius, a side longer
+        than ``MAX_SIZE_PX`` (5000 px), a point outside the area, a start pose (leader or
+        derived follower) whose disc overlaps geometry, or a target outside the area, inside
+        an obstacle, so close to one that a robot cannot sit on it, or unreachable from the
+        start (see Notes). The message starts with ``source`` and names the field.
+
+    Notes
+    -----
+    *Reachability.* The target is refused when no disc of the robot's radius ``R`` can move
+    from the start to it. The walls' and obstacles' outlines are marked on a grid of cells of
+    side ``h`` (1 px; more for areas above 500,000 px^2), with the boundary as a frame of
+    occupied cells; a cell is free when its centre lies at least ``R - 1.5 h`` from every
+    marked cell's centre (a Euclidean distance transform), and a flood fill (8-connected)
+    from the start's cell must reach the target's. A marked cell's centre lies within
+    ``h / sqrt(2)`` of the geometry, so along a free path of the disc the nearest cell
+    centres are at least ``R - sqrt(2) h`` from every marked cell, are free, and form an
+    8-connected chain: a reachable target is never refused. A passage narrower than ``2 R``
+    by up to ``3 h`` may let the check pass where the robot cannot go: the check is
+    necessary, not sufficient.
 
     Examples
     --------
@@ -429,6 +473,9 @@ def parse_world(data: dict, *, source: str = "<memory>") -> World:
         ck.fail("size_px", "must be a list [width, height]", size)
     width = ck.number(size[0], "size_px[0]", positive=True)
     height = ck.number(size[1], "size_px[1]", positive=True)
+    for k, side in enumerate((width, height)):
+        if side > MAX_SIZE_PX:
+            ck.fail(f"size_px[{k}]", f"must be at most {MAX_SIZE_PX} px", side)
     px_per_cm = ck.number(data["px_per_cm"], "px_per_cm", positive=True)
 
     def inside_area(xy, fld):
@@ -502,8 +549,8 @@ def parse_world(data: dict, *, source: str = "<memory>") -> World:
         ax = [ck.number(v, f"{fld}.semi_axes[{k}]", positive=True) for k, v in enumerate(ax)]
         angle = math.radians(ck.number(item.get("angle_deg", 0.0), f"{fld}.angle_deg"))
         n = item.get("segments", DEFAULT_ELLIPSE_SEGMENTS)
-        if isinstance(n, bool) or not isinstance(n, int) or n < 8:
-            ck.fail(f"{fld}.segments", "must be an integer >= 8", n)
+        if isinstance(n, bool) or not isinstance(n, int) or not 8 <= n <= 4096:
+            ck.fail(f"{fld}.segments", "must be an integer in [8, 4096]", n)
         inside_area(c, f"{fld}.center")
         polygons.append(_ellipse_polygon(c, ax, angle, n))
 
@@ -523,7 +570,40 @@ def parse_world(data: dict, *, source: str = "<memory>") -> World:
         source=source,
     )
     _check_placements(world, ck)
+    if require_reachable:
+        _check_reachable(world, ck)
     return world
+
+
+def _check_reachable(world: World, ck: _Checker) -> None:
+    """Refuse a target that no robot-sized disc could reach from the start (see parse_world)."""
+    from scipy import ndimage
+
+    r = constants.ROBOT_RADIUS_PX
+    res = max(1.0, math.sqrt(world.width * world.height / _REACH_CELLS))
+    nx, ny = math.ceil(world.width / res), math.ceil(world.height / res)
+    occ = np.zeros((ny + 2, nx + 2), dtype=bool)  # a frame of occupied cells: the boundary
+    occ[[0, -1]] = True
+    occ[:, [0, -1]] = True
+    _supercover(occ[1:-1, 1:-1], res, world.interior_segments)
+    for x, y, cr in world.circles:  # outlines sampled every res / 4 at most
+        u = np.linspace(0.0, 2.0 * np.pi, max(16, math.ceil(8 * np.pi * cr / res)))
+        i = np.floor((x + cr * np.cos(u)) / res).astype(int) + 1
+        j = np.floor((y + cr * np.sin(u)) / res).astype(int) + 1
+        occ[np.clip(j, 0, ny + 1), np.clip(i, 0, nx + 1)] = True
+    gap = ndimage.distance_transform_edt(~occ) * res  # cell centre to an outline's cell
+    labels, _ = ndimage.label(gap >= r - 1.5 * res, structure=np.ones((3, 3)))
+
+    def label(xy):
+        return labels[min(int(xy[1] / res), ny - 1) + 1, min(int(xy[0] / res), nx - 1) + 1]
+
+    if label(world.start) != label(world.target):
+        ck.fail(
+            "target",
+            f"cannot be reached from the start: the free space of a disc of radius {r} px "
+            "does not connect them",
+            world.target.tolist(),
+        )
 
 
 def _check_placements(world: World, ck: _Checker) -> None:
@@ -666,6 +746,14 @@ def jitter_world(world: World, rng: np.random.Generator, *, obstacle_px=10.0, st
 # --------------------------------------------------------------------------------------------
 
 
+def _check_finite(name, arr):
+    """Return ``arr``; ValueError naming ``name`` and a bad value when an entry is not finite."""
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        raise ValueError(f"`{name}` must be finite, got {arr[bad].flat[0]} in it")
+    return arr
+
+
 def _points_in_polygon(xy, poly):
     # Even-odd rule, vectorised over points (..., 2).
     x, y = xy[..., 0, None], xy[..., 1, None]
@@ -743,7 +831,7 @@ def disc_clearance(world: World, xy, *, radius=constants.ROBOT_RADIUS_PX):
     >>> float(disc_clearance(w, [100.0, 300.0], radius=17.5))
     82.5
     """
-    xy = np.asarray(xy, dtype=float)
+    xy = _check_finite("xy", np.asarray(xy, dtype=float))
     d = _point_segment_distance(xy, world.all_segments).min(-1)
     if len(world.circles):
         dc = np.hypot(*np.moveaxis(xy[..., None, :] - world.circles[:, :2], -1, 0))
@@ -1033,6 +1121,8 @@ def ray_cast(world: World, origins, angles, *, max_range=np.inf, radius=0.0):
     if not (radius >= 0 and math.isfinite(radius)):
         raise ValueError(f"`radius` must be finite and non-negative, got {radius}")
     angles = np.asarray(angles, dtype=float)
+    _check_finite("origins", origins)
+    _check_finite("angles", angles)
     shape = np.broadcast_shapes(origins.shape[:-1], angles.shape)
     px = np.broadcast_to(origins[..., 0], shape).reshape(-1, 1)
     py = np.broadcast_to(origins[..., 1], shape).reshape(-1, 1)
@@ -1071,8 +1161,8 @@ def swept_disc_toi(world: World, start_xy, end_xy, *, radius=constants.ROBOT_RAD
     >>> float(swept_disc_toi(w, [100.0, 300.0], [600.0, 300.0], radius=17.5))
     0.765
     """
-    p0 = np.asarray(start_xy, dtype=float)
-    p1 = np.asarray(end_xy, dtype=float)
+    p0 = _check_finite("start_xy", np.asarray(start_xy, dtype=float))
+    p1 = _check_finite("end_xy", np.asarray(end_xy, dtype=float))
     move = p1 - p0
     length = np.hypot(move[..., 0], move[..., 1])
     t = ray_cast(world, p0, np.arctan2(move[..., 1], move[..., 0]), radius=radius)

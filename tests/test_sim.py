@@ -25,7 +25,11 @@ R = constants.ROBOT_RADIUS_PX
 
 
 def _corridor(**extra):
-    """A 400 x 200 world with a thin wall at x = 300 and the start at (100, 100)."""
+    """A 400 x 200 world with a thin wall at x = 300 and the start at (100, 100).
+
+    The wall leaves 20 px gaps, too narrow for a robot: the target behind it is unreachable
+    on purpose (the tests drive robots into the wall).
+    """
     doc = {
         "name": "corridor", "description": "test", "size_px": [400, 200], "px_per_cm": 1.8,
         "start": {"x": 100, "y": 100, "heading_deg": 0},
@@ -33,7 +37,7 @@ def _corridor(**extra):
         "walls": [{"points": [[300, 20], [300, 180]]}],
     }  # fmt: skip
     doc.update(extra)
-    return parse_world(doc)
+    return parse_world(doc, require_reachable=False)
 
 
 class Spy:

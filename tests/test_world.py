@@ -410,7 +410,7 @@ def test_grid_and_segment_casters_agree(name):
 
 
 def test_rasterise_keeps_thin_walls_closed():
-    w = parse_world(_box(walls=[{"points": [[100.3, 0], [100.3, 150]]}]))
+    w = parse_world(_box(walls=[{"points": [[100.3, 0], [100.3, 150]]}]), require_reachable=False)
     grid = rasterise(w)
     rng = np.random.default_rng(2)
     ys = rng.uniform(1, 149, 200)
@@ -446,7 +446,7 @@ def test_load_grid_png_bad_file_names_it(tmp_path):
 
 def test_swept_disc_toi_no_tunnelling_through_a_thin_wall():
     # 1000 px/s over a 0.1 s step is a 100 px move across a zero-thickness wall at x = 150.
-    w = parse_world(_box(walls=[{"points": [[150, 10], [150, 140]]}]))
+    w = parse_world(_box(walls=[{"points": [[150, 10], [150, 140]]}]), require_reachable=False)
     tau = swept_disc_toi(w, [100.0, 75.0], [200.0, 75.0], radius=17.5)
     assert_allclose(tau, (150 - 17.5 - 100) / 100)
     contact = np.array([100.0 + tau * 100.0, 75.0])

@@ -112,6 +112,17 @@ class FuzzyLeader:
         return v, omega, {"last_ranges": last}
 
 
+def _checked_ranges(ranges):
+    """``ranges`` as a float array; ValueError unless (..., 3), finite and non-negative."""
+    r = np.asarray(ranges, dtype=float)
+    if r.ndim == 0 or r.shape[-1] != 3:
+        raise ValueError(f"`ranges` must have shape (..., 3), got shape {r.shape}")
+    if not (r >= 0).all() or not np.isfinite(r).all():  # NaN fails the first test
+        bad = r[~((r >= 0) & np.isfinite(r))].flat[0]
+        raise ValueError(f"`ranges` must be finite and non-negative, px, got {bad} in it")
+    return r
+
+
 def turn_side(ranges, previous=None, *, hysteresis_px=20.0):
     """Return the side to turn away from obstacles: +1 left (the more open), -1 right.
 
@@ -132,6 +143,11 @@ def turn_side(ranges, previous=None, *, hysteresis_px=20.0):
     ndarray
         +1 or -1, shape ``ranges.shape[:-1]``.
 
+    Raises
+    ------
+    ValueError
+        If ``ranges`` is not (..., 3), not finite or negative.
+
     Examples
     --------
     >>> turn_side([100.0, 50.0, 90.0], previous=-1.0).tolist()  # within the band: keep
@@ -139,7 +155,7 @@ def turn_side(ranges, previous=None, *, hysteresis_px=20.0):
     >>> turn_side([100.0, 50.0, 60.0], previous=-1.0).tolist()  # left clearly more open
     1.0
     """
-    r = np.asarray(ranges, dtype=float)
+    r = _checked_ranges(ranges)
     gap = r[..., 0] - r[..., 2]
     keep = np.where(gap >= 0, 1.0, -1.0) if previous is None else np.asarray(previous, float)
     return np.where(gap > hysteresis_px, 1.0, np.where(gap < -hysteresis_px, -1.0, keep))
@@ -166,6 +182,11 @@ def avoidance_error(ranges, *, side=None, max_range=constants.SENSOR_MAX_RANGE_P
         toward the chosen side, harder the nearer it is (Table 1's rows 2, 5 and 6), and a
         nearer side pushes it away (rows 4 and 7).
 
+    Raises
+    ------
+    ValueError
+        If ``ranges`` is not (..., 3), not finite or negative.
+
     Examples
     --------
     >>> avoidance_error([300.0, 0.0, 300.0]).round(4).tolist()  # wall ahead: hard left
@@ -173,7 +194,7 @@ def avoidance_error(ranges, *, side=None, max_range=constants.SENSOR_MAX_RANGE_P
     >>> float(avoidance_error([300.0, 300.0, 300.0]))  # nothing near: no avoidance
     0.0
     """
-    r = np.asarray(ranges, dtype=float) / max_range
+    r = _checked_ranges(ranges) / max_range
     left, front, right = r[..., 0], r[..., 1], r[..., 2]
     side = turn_side(ranges) if side is None else np.asarray(side, dtype=float)
     return side * (math.pi / 2) * (1.0 - front) + (math.pi / 6) * (left - right)

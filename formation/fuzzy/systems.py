@@ -202,7 +202,8 @@ class RuleTable:
     ------
     ValueError
         If a row has the wrong length, an entry is not a non-empty string, a consequent is
-        ``"-"``, or a rule tests no input at all.
+        ``"-"``, a rule tests no input at all, or two rules have the same antecedents (the
+        same rule twice, which would double its weight, or a contradiction).
 
     Notes
     -----
@@ -244,6 +245,17 @@ class RuleTable:
                 raise ValueError(f"`rows` entry {i} has no consequent term: {row!r}")
             if all(entry == ANY for entry in row[: len(inputs)]):
                 raise ValueError(f"`rows` entry {i} tests no input: {row!r}")
+        seen = {}
+        for i, row in enumerate(rows, start=1):
+            j = seen.setdefault(row[: len(inputs)], i)
+            if j != i:
+                same = rows[j - 1] == row
+                raise ValueError(
+                    f"`rows` entries {j} and {i} "
+                    + ("are the same rule (it would count twice)" if same else
+                       "have the same antecedents but different consequents (contradictory)")
+                    + f": {rows[j - 1]!r} and {row!r}"
+                )  # fmt: skip
         object.__setattr__(self, "inputs", inputs)
         object.__setattr__(self, "outputs", outputs)
         object.__setattr__(self, "rows", rows)
