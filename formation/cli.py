@@ -155,6 +155,11 @@ def _run(args, parser) -> int:
         parser.error(f"argument --env: unknown environment {env!r} (known: {known}, or a .toml)")
     if env.endswith(".toml") and not Path(env).is_file():
         parser.error(f"argument --env: no such file {env!r}")
+    existing = args.out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if not (existing.is_dir() and os.access(existing, os.W_OK)):
+        parser.error(f"argument --out: cannot create a folder under {str(existing)!r}")
     try:
         scenario = run_scenario(
             env, leader=args.leader, follower=args.follower,
@@ -169,11 +174,15 @@ def _run(args, parser) -> int:
     out = args.out
     try:
         out.mkdir(parents=True, exist_ok=True)
+        # The summary goes last: once it is there, every file of the run is complete. A
+        # trajectory left by an earlier single run would pass for this batch's: removed.
+        if args.runs == 1:
+            _write_csv_atomically(scenario.trajectory(0), out / "trajectory.csv")
+        else:
+            (out / "trajectory.csv").unlink(missing_ok=True)
+        _write_csv_atomically(scenario.summary(), out / "summary.csv")
     except OSError as err:
-        parser.error(f"argument --out: cannot create {str(out)!r}: {err.strerror}")
-    _write_csv_atomically(scenario.summary(), out / "summary.csv")
-    if args.runs == 1:
-        _write_csv_atomically(scenario.trajectory(0), out / "trajectory.csv")
+        parser.error(f"argument --out: cannot write to {str(out)!r}: {err.strerror or err}")
     s = scenario.summary()
     print(f"{args.runs} run(s) of {env}: {int(s.success.sum())} reached the target; "
           f"wrote {out / 'summary.csv'}")  # fmt: skip
@@ -191,11 +200,17 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        0 when the command finished (whatever the robots did); a bad argument exits with 2.
+        0 when the command finished (whatever the robots did), 130 when interrupted (Ctrl-C;
+        no output file is left half-written); a bad argument exits with 2 and one line on
+        stderr naming it.
     """
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command == "run":
-        return _run(args, args.subparser)
+        try:
+            return _run(args, args.subparser)
+        except KeyboardInterrupt:  # nothing half-written is left: every file is renamed in
+            print(f"{parser.prog}: interrupted", file=sys.stderr)
+            return 130
     parser.print_help()
     return 0

@@ -299,11 +299,13 @@ def load_world(name_or_path) -> World:
             )
         path = candidate
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text: {exc.reason} at byte {exc.start}") from exc
     except OSError as exc:
-        raise ValueError(f"{path}: cannot read the file: {exc}") from exc
+        raise ValueError(f"{path}: cannot read the file: {exc.strerror or exc}") from exc
     return parse_world(data, source=str(path))
 
 
@@ -381,9 +383,7 @@ def _unit_hint(key, allowed):
             stem = key[: -len(suffix)]
             for known in sorted(allowed):
                 if known != key and (known == stem or known.startswith(stem + "_")):
-                    unit = known[len(stem) + 1 :] or "the file's unit"
-                    return (f"is in the wrong unit ({suffix[1:]}): this field is `{known}`, "
-                            f"in {unit}")  # fmt: skip
+                    return f"is in the wrong unit ({suffix[1:]}): write `{known}`"
     return None
 
 

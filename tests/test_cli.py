@@ -2,9 +2,12 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from formation.experiments import SUMMARY_COLUMNS
 
@@ -129,3 +132,106 @@ def test_environment_file_path_runs(tmp_path, repo_root):
     result = _run(tmp_path / "o", env=str(path))
     assert result.returncode == 0, result.stderr
     assert pd.read_csv(tmp_path / "o" / "summary.csv").env.iloc[0] == "square"
+
+
+# --- more bad arguments, stale and unwritable outputs ------------------------------------
+
+
+def test_unwritable_output_exits_two_naming_it(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    result = _run(blocker / "o")
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    line = result.stderr.strip()
+    assert len(line.splitlines()) == 1 and "--out" in line, line
+
+
+def test_batch_removes_a_stale_trajectory(tmp_path):
+    out = tmp_path / "o"
+    assert _run(out, "--t-max", "2").returncode == 0 and (out / "trajectory.csv").exists()
+    assert _run(out, "--runs", "2", "--t-max", "2").returncode == 0
+    assert not (out / "trajectory.csv").exists()  # it belonged to the earlier single run
+    assert len(pd.read_csv(out / "summary.csv")) == 2
+
+
+_OPEN = (Path(__file__).resolve().parents[1] / "data" / "environments" / "open.toml").read_text()
+
+
+@pytest.mark.parametrize(
+    ("text", "named"),
+    [
+        ("name = 'x'\nsize_px = [", "not valid TOML"),
+        ("", "`name` is missing"),
+        (_OPEN.replace("heading_deg", "heading_rad"), "wrong unit (rad)"),
+        (_OPEN.replace("x = 420", "x = 600"), "`target`"),
+    ],
+    ids=["bad-toml", "empty", "wrong-unit", "target-on-start"],
+)
+def test_broken_environment_file_exits_two_naming_the_file(tmp_path, text, named):
+    bad = tmp_path / "broken.toml"
+    bad.write_text(text)
+    result = _run(tmp_path / "o", env=str(bad))
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    line = result.stderr.strip()
+    assert len(line.splitlines()) == 1 and "broken.toml" in line and named in line, line
+    assert not (tmp_path / "o").exists()
+
+
+# --- fuzz: the parser and main() give only exit 0 or one clear line with exit 2 -------------
+
+_TOKENS = st.sampled_from(
+    ["run", "--env", "open", "six-obstacles", "x.toml", "--leader", "--follower", "it2",
+     "t1-8", "pid", "desai", "--out", "--runs", "--seed", "--sensor-noise", "--actuator-noise",
+     "--leader-fails-at", "--leader-failure", "stop", "--rules", "verbatim", "--no-takeover",
+     "--t-max", "0", "-1", "1e309", "nan", "3", "0.5", "", "-", "--", "=", "--runs=2"]
+) | st.text(max_size=6)  # fmt: skip
+
+
+@settings(max_examples=300)
+@given(argv=st.lists(_TOKENS, max_size=12))
+def test_fuzz_command_line_parser_exits_cleanly(argv):
+    # Any argument list: the parser returns a namespace, or exits 0 (help, version) or 2 with
+    # one line on stderr (an argparse usage error); nothing else escapes.
+    import contextlib
+    import io
+
+    from formation.cli import build_parser
+
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            build_parser().parse_args(argv)
+    except SystemExit as stop:
+        assert stop.code in (0, 2), stop.code
+        if stop.code == 2:
+            lines = err.getvalue().strip().splitlines()
+            assert len(lines) == 1 and lines[0].startswith("python -m formation"), lines
+
+
+@settings(max_examples=40)
+@given(env=st.sampled_from(["open", "nowhere", "x.toml", "", "open.toml"]),
+       runs=st.sampled_from(["1", "0", "-2", "two", "1.5"]),
+       seed=st.sampled_from(["0", "-1", "1e3", "99999999999999999999999"]),
+       noise=st.sampled_from(["0", "-0", "nan", "inf", "-1", "1e308", "2"]))  # fmt: skip
+def test_fuzz_main_refuses_bad_values_in_one_line(tmp_path_factory, env, runs, seed, noise):
+    # main() in process, on a 0.1 s horizon (a valid combination runs one step and exits 0).
+    import contextlib
+    import io
+
+    from formation.cli import main
+
+    out = tmp_path_factory.mktemp("cli") / "o"
+    argv = ["run", "--env", env, "--leader", "it2", "--follower", "it2", "--out", str(out),
+            "--runs", runs, "--seed", seed, "--sensor-noise", noise, "--t-max", "0.1"]  # fmt: skip
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(argv)
+    except SystemExit as stop:
+        code = stop.code
+    assert code in (0, 2)
+    if code == 2:
+        assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
+        assert not out.exists()
+    else:
+        assert (out / "summary.csv").exists()

@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 from PIL import Image
 from scipy import ndimage
@@ -481,3 +483,145 @@ def test_world_rejects_bad_shapes():
     with pytest.raises(ValueError, match="`start`"):
         World(name="x", description="", width=10, height=10, px_per_cm=1, start=[1, 2],
               target=[1, 1], target_radius=1)  # fmt: skip
+
+
+# --- refused worlds: reachability, units, sizes, non-finite points --------------------------
+
+
+@pytest.mark.parametrize(
+    ("patch", "field"),
+    [
+        ({"walls": [{"points": [[120, 0], [120, 150]]}]}, "`target` cannot be reached"),
+        ({"walls": [{"points": [[120, 0], [120, 125]]}]}, "`target` cannot be reached"),
+        ({"circles": [{"center": [170, 75], "radius": 40}],
+          "target": {"x": 170, "y": 75, "radius": 10}}, "`target` lies inside"),
+        ({"start": {"x": 60, "y": 75, "heading_rad": 0}},
+         "`start.heading_rad` is in the wrong unit (rad): write `heading_deg`"),
+        ({"size_cm": [200, 150]}, "`size_cm` is in the wrong unit"),
+        ({"size_px": [200, 6000]}, "`size_px[1]` must be at most 5000"),
+        ({"ellipses": [{"center": [100, 30], "semi_axes": [5, 5], "segments": 10**7}]},
+         "`ellipses[0].segments` must be an integer in [8, 4096]"),
+    ],
+    ids=["wall-closes-the-area", "gap-too-narrow", "target-in-obstacle", "heading-in-rad",
+         "size-in-cm", "area-too-large", "too-many-sides"],
+)  # fmt: skip
+def test_parse_world_refuses_unreachable_or_mis_unitted_worlds(patch, field):
+    with pytest.raises(ValueError, match=r"^mine\.toml: .*" + re.escape(field)):
+        parse_world(_box(**patch), source="mine.toml")
+
+
+def test_parse_world_reachability_admits_a_gap_just_wide_enough():
+    # A wall from the floor to y = 150 - 36: a 36 px gap lets a 35 px robot through.
+    r = constants.ROBOT_RADIUS_PX
+    top = 150 - 2 * r - 1.0
+    w = parse_world(_box(walls=[{"points": [[120, 0], [120, top]]}]))
+    # Independent confirmation: a disc sliding along y = 150 - r - 0.5 clears the wall.
+    path = np.stack([np.linspace(60, 170, 500), np.full(500, 150 - r - 0.5)], -1)
+    assert disc_clearance(w, path, radius=r).min() >= 0
+    parse_world(_box(walls=[{"points": [[120, 0], [120, 150]]}]), require_reachable=False)
+
+
+@pytest.mark.parametrize(
+    ("call", "name"),
+    [
+        (lambda w: ray_cast(w, [np.nan, 10.0], 0.0), "`origins`"),
+        (lambda w: ray_cast(w, [10.0, 10.0], np.inf), "`angles`"),
+        (lambda w: swept_disc_toi(w, [10.0, 10.0], [np.nan, 0.0]), "`end_xy`"),
+        (lambda w: disc_clearance(w, [[1.0, 2.0], [np.inf, 0.0]]), "`xy`"),
+    ],
+    ids=["origin", "angle", "end", "clearance"],
+)
+def test_geometry_queries_refuse_non_finite_points(call, name):
+    with pytest.raises(ValueError, match=re.escape(name) + " must be finite"):
+        call(load_world("open"))
+
+
+def test_load_world_refuses_a_file_that_is_not_utf8(tmp_path):
+    path = tmp_path / "binary.toml"
+    path.write_bytes(b"name = '\xff\xfe'\n")
+    with pytest.raises(ValueError, match=r"binary\.toml: not UTF-8"):
+        load_world(path)
+
+
+# --- fuzz: only our own clear errors come out of the loader ---------------------------------
+
+_VALUES = st.recursive(
+    st.none().map(lambda _: "")
+    | st.booleans()
+    | st.integers(-(10**12), 10**12)
+    | st.floats(allow_nan=True, allow_infinity=True)
+    | st.text(max_size=8),
+    lambda inner: st.lists(inner, max_size=5) | st.dictionaries(st.text(max_size=6), inner,
+                                                                  max_size=4),
+    max_leaves=12,
+)  # fmt: skip
+
+
+def _paths(doc, prefix=()):
+    """Every (path, value) of a nested dict/list document."""
+    out = [prefix]
+    items = doc.items() if isinstance(doc, dict) else enumerate(doc) if isinstance(doc, list) \
+        else ()  # fmt: skip
+    for k, v in items:
+        out += _paths(v, (*prefix, k))
+    return out
+
+
+def _mutated(doc, edits):
+    import copy
+
+    doc = copy.deepcopy(doc)
+    for pick, action, value in edits:
+        paths = [p for p in _paths(doc) if p]
+        if not paths:
+            break
+        path = paths[pick % len(paths)]
+        parent = doc
+        for k in path[:-1]:
+            parent = parent[k]
+        if action == "delete" and isinstance(parent, dict):
+            del parent[path[-1]]
+        elif action == "add" and isinstance(parent, dict):
+            parent[f"extra{pick}"] = value
+        else:
+            parent[path[-1]] = value
+    return doc
+
+
+def _fuzz_doc():
+    doc = _box(circles=[{"center": [110, 30], "radius": 12}],
+               rectangles=[{"center": [120, 120], "size": [20, 10], "angle_deg": 10}],
+               walls=[{"points": [[20, 20], [40, 30]]}],
+               ellipses=[{"center": [150, 40], "semi_axes": [10, 6]}])  # fmt: skip
+    return doc
+
+
+@settings(max_examples=150)
+@given(edits=st.lists(st.tuples(st.integers(0, 10**6),
+                                st.sampled_from(["replace", "delete", "add"]), _VALUES),
+                      min_size=1, max_size=4))  # fmt: skip
+def test_fuzz_parse_world_raises_only_clear_value_errors(edits):
+    # Mutations of a valid document (values replaced by anything, fields deleted or added):
+    # either a valid World or a ValueError that starts with the source and names a field.
+    doc = _mutated(_fuzz_doc(), edits)
+    try:
+        w = parse_world(doc, source="fuzz.toml")
+    except ValueError as err:
+        assert re.match(r"^fuzz\.toml: `[^`]+`", str(err)), str(err)
+    else:
+        assert isinstance(w, World) and np.isfinite(w.start).all()
+
+
+@settings(max_examples=60)
+@given(cut=st.integers(0, 10**6), junk=st.text(max_size=12), keep=st.booleans())
+def test_fuzz_load_world_text_raises_only_clear_value_errors(tmp_path_factory, cut, junk, keep):
+    # Byte-level damage to a real environment file: text spliced in or cut out anywhere.
+    text = (environments_dir() / "six-obstacles.toml").read_text()
+    i = cut % (len(text) + 1)
+    damaged = text[:i] + junk + (text[i:] if keep else text[i + len(junk) :])
+    path = tmp_path_factory.mktemp("fuzz") / "damaged.toml"
+    path.write_text(damaged, encoding="utf-8")
+    try:
+        load_world(path)
+    except ValueError as err:
+        assert str(err).startswith(str(path)), str(err)
