@@ -36,6 +36,7 @@ import numpy as np
 import pandas as pd
 
 from formation import constants
+from formation.faults import Fault
 from formation.kinematics import unicycle_step, wrap_angle
 from formation.sensors import SENSOR_NAMES, SensorModel, _ranges, corrupt_ranges
 from formation.world import (
@@ -133,6 +134,9 @@ class SimConfig:
     noise_chunk : int
         Steps of random draws made at once per run (speed only; results do not depend on it
         as long as it is the same between the runs compared).
+    faults : tuple of formation.faults.Fault
+        Faults injected in every run (sensor dropout, NaN or stuck readings, actuator
+        saturation, robot failures; see :mod:`formation.faults`); none by default.
 
     Raises
     ------
@@ -160,6 +164,7 @@ class SimConfig:
     crashed_leader: str = "stay"
     end_on_collision: bool = False
     noise_chunk: int = 64
+    faults: tuple = ()
 
     def __post_init__(self):
         for name in ("dt", "t_max", "v_max", "omega_max", "accel_max", "alpha_max",
@@ -191,6 +196,10 @@ class SimConfig:
             )
         if not (isinstance(self.noise_chunk, int) and self.noise_chunk >= 1):
             raise ValueError(f"`noise_chunk` must be a positive integer, got {self.noise_chunk!r}")
+        faults = tuple(self.faults) if isinstance(self.faults, list | tuple) else None
+        if faults is None or not all(isinstance(f, Fault) for f in faults):
+            raise TypeError(f"`faults` must be a tuple of Fault, got {self.faults!r}")
+        object.__setattr__(self, "faults", faults)
 
     @property
     def n_steps_max(self) -> int:
@@ -502,7 +511,7 @@ class SimResult:
     events : pandas.DataFrame
         One row per event: run, t, robot (-1 for run-level events), kind (``"crash"``,
         ``"robot-collision"``, ``"leader-failure"``, ``"role-change"``, ``"success"``,
-        ``"timeout"``, ``"stalled"``, ``"collision-end"``), detail.
+        ``"timeout"``, ``"stalled"``, ``"collision-end"``, ``"fault"``), detail.
     """
 
     config: SimConfig
@@ -607,6 +616,10 @@ class SimResult:
               leader, NaN if none did;
             - ``nonfinite_commands``: commands (v or omega entries) that were NaN or infinite
               and were replaced by 0;
+            - ``faults_injected``: faults of ``SimConfig.faults`` that began during the run
+              (each onset is also a ``"fault"`` event);
+            - ``nonfinite_readings``: readings that came out of a sensor as NaN or infinite
+              and were marked invalid at the maximum range (only with injected faults);
             - ``max_abs_omega_rad_s``: the largest applied turn rate of any robot, rad/s;
             - ``omega_total_variation_rad_s``: the total variation of the applied turn rate,
               :math:`\\sum_k |\\omega_{k+1} - \\omega_k|`, per robot (summed over robots and
@@ -945,6 +958,7 @@ class _Simulation:
             "leader_failed": np.zeros(r, dtype=bool),
             "takeover_t": np.full(r, np.nan),
         }
+        self._init_faults(formation)
         self.final = {}  # live arrays of finished runs, by name: (global index, values)
         self.events = []
         self.failure_done = False
@@ -1237,6 +1251,84 @@ class _Simulation:
             self._event(li, k * cfg.dt, -1, kind or self.out["outcome"][r])
         return over
 
+    # -- fault injection (formation.faults) ------------------------------------------------
+    # Per-run fault state is indexed by global run (self.run), so nothing here is dropped
+    # with finished runs.
+    def _init_faults(self, formation):
+        self.faults = self.cfg.faults
+        for f_i, fault in enumerate(self.faults):
+            if fault.robot >= self.N:
+                raise ValueError(
+                    f"`faults` entry {f_i} names robot {fault.robot}, but the formation has "
+                    f"{self.N} robots"
+                )
+            if fault.sensor is not None and fault.sensor >= self.K:
+                raise ValueError(
+                    f"`faults` entry {f_i} names sensor {fault.sensor}, but a robot has "
+                    f"{self.K} sensors"
+                )
+        self.fault_on = np.zeros((len(self.faults), self.R), dtype=bool)
+        self.stuck = np.full((len(self.faults), self.R, self.K), np.nan)
+        self.out["n_faults"] = np.zeros(self.R, dtype=np.int64)
+        self.out["n_nonfinite_readings"] = np.zeros(self.R, dtype=np.int64)
+
+    def _fault_onsets(self, t):
+        """Start the faults due at ``t``: events, counts, robot failures."""
+        for f_i, fault in enumerate(self.faults):
+            if not fault.active(t):
+                continue
+            fresh = ~self.fault_on[f_i, self.run]
+            for li in np.nonzero(fresh)[0]:
+                r, i = self.run[li], fault.robot
+                self.fault_on[f_i, r] = True
+                self.out["n_faults"][r] += 1
+                self._event(li, t, i, "fault", fault.describe(SENSOR_NAMES))
+                if fault.kind == "robot-failure":
+                    if fault.mode == "stop":
+                        self.stopped[li, i] = True
+                    else:
+                        self.present[li, i] = False
+                    self.vel[li, i] = 0.0
+                    if self.roles[li, i] == Role.LEADER:
+                        self.out["leader_failed"][r] = True
+
+    def _fault_readings(self, t):
+        """Corrupt this step's readings, then clean non-finite ones as a sensor driver would."""
+        max_range = self.cfg.sensor.max_range
+        for f_i, fault in enumerate(self.faults):
+            if not (fault.is_sensor_fault and fault.active(t)):
+                continue
+            i = fault.robot
+            k = slice(None) if fault.sensor is None else fault.sensor
+            if fault.kind == "sensor-dropout":
+                self.ranges[:, i, k] = max_range
+                self.valid[:, i, k] = False
+            elif fault.kind == "sensor-nan":
+                self.ranges[:, i, k] = np.nan
+            else:  # stuck: the value read at onset, from then on
+                held = self.stuck[f_i, self.run]
+                first = np.isnan(held[:, 0])
+                held[first] = self.ranges[first, i]
+                self.stuck[f_i, self.run] = held
+                self.ranges[:, i, k] = held[:, k]
+                self.valid[:, i, k] = True
+        bad = ~np.isfinite(self.ranges)
+        if bad.any():
+            self.out["n_nonfinite_readings"][self.run] += bad.sum(axis=(1, 2))
+            self.ranges[bad] = max_range
+            self.valid[bad] = False
+
+    def _fault_actuators(self, t, v, w):
+        """Cap the applied velocities of robots whose actuators saturate."""
+        for fault in self.faults:
+            if fault.kind == "actuator-saturation" and fault.active(t):
+                i, cap_v, cap_w = fault.robot, fault.level * self.cfg.v_max, fault.level * (
+                    self.cfg.omega_max)  # fmt: skip
+                v, w = v.copy(), w.copy()
+                v[:, i] = np.clip(v[:, i], -cap_v, cap_v)
+                w[:, i] = np.clip(w[:, i], -cap_w, cap_w)
+        return v, w
+
     # -- records ----------------------------------------------------------------------------
     _LIVE = ("pose", "vel", "crashed", "stopped", "present", "roles", "lidx", "a_d", "phi_d",
              "b", "target", "target_r", "path", "min_clear", "min_gap", "ferr_sum", "ferr_n",
@@ -1304,7 +1396,11 @@ class _Simulation:
                     and t >= cfg.leader_fails_at - 1e-9):  # fmt: skip
                 self._fail_leaders(t)
                 self.failure_done = True
+            if self.faults:
+                self._fault_onsets(t)
             self.ranges, self.valid = self._sense(k)
+            if self.faults:
+                self._fault_readings(t)
             obs = self._observation(t)
             if self.supervisor is not None:
                 s_state = self._apply_supervisor(obs, t, s_state)
@@ -1335,6 +1431,8 @@ class _Simulation:
                 z = self.buf_act[:, k % cfg.noise_chunk]
                 v = v * (1.0 + cfg.actuator_noise * z[..., 0])
                 w = w * (1.0 + cfg.actuator_noise * z[..., 1])
+            if self.faults:
+                v, w = self._fault_actuators(t, v, w)
             alive = obs.alive
             v[~alive] = 0.0
             w[~alive] = 0.0
@@ -1402,6 +1500,8 @@ class _Simulation:
             "leader_failed": o["leader_failed"],
             "takeover_time_s": o["takeover_t"],
             "nonfinite_commands": final("nonfinite"),
+            "faults_injected": o["n_faults"],
+            "nonfinite_readings": o["n_nonfinite_readings"],
             "max_abs_omega_rad_s": final("w_max"),
             "omega_total_variation_rad_s": final("w_tv") / n,
             "omega_rate_rms_rad_s2": np.sqrt(final("w_sq") / np.maximum(final("w_n"), 1)),

@@ -406,7 +406,8 @@ def test_summary_columns_are_documented_and_typed():
     cols = ["run", "seed", "world", "outcome", "success", "success_without_collision",
             "time_to_target_s", "steps", "t_end_s", "collisions", "robot_collisions",
             "min_clearance_px", "min_robot_gap_px", "formation_rmse_px", "path_length_px",
-            "leader_failed", "takeover_time_s", "nonfinite_commands", "max_abs_omega_rad_s",
+            "leader_failed", "takeover_time_s", "nonfinite_commands", "faults_injected",
+            "nonfinite_readings", "max_abs_omega_rad_s",
             "omega_total_variation_rad_s", "omega_rate_rms_rad_s2"]  # fmt: skip
     assert list(s.columns) == cols
     assert s.success.dtype == bool and s.collisions.dtype.kind == "i"
