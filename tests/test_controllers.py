@@ -307,3 +307,16 @@ def test_takeover_in_a_tree_nearest_follower_leads_and_the_other_reattaches():
 def test_takeover_rejects_bad_parameters():
     with pytest.raises(ValueError, match="`detect_after_s`"):
         TakeOver(dt=0.1, detect_after_s=0.0)
+
+
+@pytest.mark.parametrize(
+    "ranges",
+    [[np.nan, 100.0, 100.0], [100.0, -1.0, 100.0], [100.0, 100.0, np.inf]],
+    ids=["nan", "negative", "inf"],
+)
+def test_avoidance_helpers_refuse_bad_ranges(ranges):
+    for call in (avoidance_error, turn_side):
+        with pytest.raises(ValueError, match="`ranges` must be finite and non-negative"):
+            call(np.array(ranges))
+    with pytest.raises(ValueError, match=r"`ranges` must have shape \(\.\.\., 3\)"):
+        avoidance_error([1.0, 2.0])

@@ -66,3 +66,19 @@ def test_paper_claims_are_the_papers_numbers():
     claims = paper_claims()["value"]
     assert claims[["peak_abs_omega_it2", "peak_abs_omega_pid"]].tolist() == [23.0, 30.0]
     assert claims[["data_per_cycle_it2", "data_per_cycle_pid"]].tolist() == [106.0, 61.0]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"sensor_noise": -1.0}, "`sensor_noise`"),
+        ({"actuator_noise": float("nan")}, "`actuator_noise`"),
+        ({"seeds": [-1]}, "`seeds`"),
+        ({"seeds": [1.5]}, "`seeds`"),
+        ({"seeds": []}, "`seeds`"),
+    ],
+    ids=["sensor-noise", "actuator-noise", "negative-seed", "fractional-seed", "no-seed"],
+)
+def test_run_scenario_refuses_bad_values(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        run_scenario("open", leader="it2", follower="it2", **kwargs)

@@ -262,8 +262,18 @@ def test_rule_table_round_trips_through_a_frame():
         ((("-", "-", "SL"),), "tests no input"),
         ((("N", "", "SL"),), "non-empty strings"),
         ((), "at least one rule"),
+        ((("N", "F", "SL"), ("N", "F", "SR")), "entries 1 and 2 have the same antecedents"),
+        ((("N", "-", "SL"), ("F", "N", "SR"), ("N", "-", "SL")), "entries 1 and 3 are the same"),
     ],
-    ids=["length", "consequent-any", "no-input", "empty-name", "no-rows"],
+    ids=[
+        "length",
+        "consequent-any",
+        "no-input",
+        "empty-name",
+        "no-rows",
+        "contradictory",
+        "repeated",
+    ],
 )
 def test_rule_table_rejects_bad_rows(rows, match):
     with pytest.raises(ValueError, match=match):

@@ -709,3 +709,18 @@ def _call_dok(**changes):
 def test_kinematics_rejects_bad_input(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"pose": [np.nan, 0.0, 0.0], "v": 1.0, "omega": 0.0, "dt": 0.1}, "`pose`"),
+        ({"pose": [0.0, 0.0, 0.0], "v": np.nan, "omega": 0.0, "dt": 0.1}, "`v`"),
+        ({"pose": [0.0, 0.0, 0.0], "v": 1.0, "omega": -np.inf, "dt": 0.1}, "`omega`"),
+    ],
+    ids=["pose", "v", "omega"],
+)
+def test_unicycle_step_refuses_non_finite_input(kwargs, name):
+    pose = kwargs.pop("pose")
+    with pytest.raises(ValueError, match=f"{name} must be finite"):
+        unicycle_step(pose, **kwargs)

@@ -184,3 +184,8 @@ def test_read_ranges_front_sensor_sees_a_circle():
     w = parse_world(doc)
     got = read_ranges(w, [[60.0, 100.0, 0.0]])[0]
     assert_allclose(got[1], 200 - 20 - 60 - R)
+
+
+def test_read_ranges_refuses_non_finite_poses():
+    with pytest.raises(ValueError, match="`poses` must be finite"):
+        read_ranges(load_world("open"), [[100.0, np.nan, 0.0]])
