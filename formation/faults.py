@@ -42,7 +42,7 @@ _SENSOR_KINDS = FAULT_KINDS[:3]
 
 @dataclass(frozen=True)
 class Fault:
-    """One fault of one robot over a time window, in every run of a batch.
+    """One fault of one robot over a time window, in every run of a batch or in some.
 
     Parameters
     ----------
@@ -64,18 +64,22 @@ class Fault:
         actuators still reach, in ``[0, 1]``.
     mode : {"stop", "disappear"}
         For ``"robot-failure"``, what the failed robot does.
+    runs : tuple of int or None
+        Indices of the runs of the batch the fault happens in; None (the default) for every
+        run. Lets one batch compare a faulty run with a healthy one.
 
     Raises
     ------
     ValueError
         On an unknown kind or mode, a negative or non-integer robot or sensor index, a
         non-finite or negative onset, an empty window, a ``level`` outside ``[0, 1]``, or a
-        ``sensor`` given for a kind that has none.
+        ``sensor`` given for a kind that has none, or ``runs`` not a tuple of non-negative
+        integers.
 
     Examples
     --------
-    >>> Fault("sensor-stuck", robot=1, start_s=5.0, sensor=1)
-    Fault(kind='sensor-stuck', robot=1, start_s=5.0, end_s=inf, sensor=1, level=1.0, mode='stop')
+    >>> Fault("sensor-stuck", robot=1, start_s=5.0, sensor=1).describe()
+    'sensor-stuck front'
     >>> Fault("actuator-saturation", robot=0, level=1.5)
     Traceback (most recent call last):
     ...
@@ -89,6 +93,7 @@ class Fault:
     sensor: int | None = None
     level: float = 1.0
     mode: str = "stop"
+    runs: tuple | None = None
 
     def __post_init__(self):
         if self.kind not in FAULT_KINDS:
@@ -112,6 +117,14 @@ class Fault:
             raise ValueError(f"`level` must be in [0, 1], got {self.level!r}")
         if self.mode not in ("stop", "disappear"):
             raise ValueError(f"`mode` must be 'stop' or 'disappear', got {self.mode!r}")
+        if self.runs is not None:
+            ok = isinstance(self.runs, tuple) and all(
+                isinstance(r, int) and not isinstance(r, bool) and r >= 0 for r in self.runs
+            )
+            if not ok:
+                raise ValueError(
+                    f"`runs` must be None or a tuple of non-negative integers, got {self.runs!r}"
+                )
 
     @property
     def is_sensor_fault(self) -> bool:

@@ -1267,6 +1267,15 @@ class _Simulation:
                     f"`faults` entry {f_i} names sensor {fault.sensor}, but a robot has "
                     f"{self.K} sensors"
                 )
+            if fault.runs is not None and any(r >= self.R for r in fault.runs):
+                raise ValueError(
+                    f"`faults` entry {f_i} names runs {fault.runs}, but the batch has "
+                    f"{self.R} runs"
+                )
+        self.fault_runs = np.ones((len(self.faults), self.R), dtype=bool)
+        for f_i, fault in enumerate(self.faults):
+            if fault.runs is not None:
+                self.fault_runs[f_i] = np.isin(np.arange(self.R), fault.runs)
         self.fault_on = np.zeros((len(self.faults), self.R), dtype=bool)
         self.stuck = np.full((len(self.faults), self.R, self.K), np.nan)
         self.out["n_faults"] = np.zeros(self.R, dtype=np.int64)
@@ -1277,7 +1286,7 @@ class _Simulation:
         for f_i, fault in enumerate(self.faults):
             if not fault.active(t):
                 continue
-            fresh = ~self.fault_on[f_i, self.run]
+            fresh = ~self.fault_on[f_i, self.run] & self.fault_runs[f_i, self.run]
             for li in np.nonzero(fresh)[0]:
                 r, i = self.run[li], fault.robot
                 self.fault_on[f_i, r] = True
@@ -1300,18 +1309,19 @@ class _Simulation:
                 continue
             i = fault.robot
             k = slice(None) if fault.sensor is None else fault.sensor
+            li = np.nonzero(self.fault_runs[f_i, self.run])[0]  # the live runs it happens in
             if fault.kind == "sensor-dropout":
-                self.ranges[:, i, k] = max_range
-                self.valid[:, i, k] = False
+                self.ranges[li, i, k] = max_range
+                self.valid[li, i, k] = False
             elif fault.kind == "sensor-nan":
-                self.ranges[:, i, k] = np.nan
+                self.ranges[li, i, k] = np.nan
             else:  # stuck: the value read at onset, from then on
-                held = self.stuck[f_i, self.run]
+                held = self.stuck[f_i, self.run[li]]
                 first = np.isnan(held[:, 0])
-                held[first] = self.ranges[first, i]
-                self.stuck[f_i, self.run] = held
-                self.ranges[:, i, k] = held[:, k]
-                self.valid[:, i, k] = True
+                held[first] = self.ranges[li[first], i]
+                self.stuck[f_i, self.run[li]] = held
+                self.ranges[li, i, k] = held[:, k]
+                self.valid[li, i, k] = True
         bad = ~np.isfinite(self.ranges)
         if bad.any():
             self.out["n_nonfinite_readings"][self.run] += bad.sum(axis=(1, 2))
@@ -1320,13 +1330,14 @@ class _Simulation:
 
     def _fault_actuators(self, t, v, w):
         """Cap the applied velocities of robots whose actuators saturate."""
-        for fault in self.faults:
+        for f_i, fault in enumerate(self.faults):
             if fault.kind == "actuator-saturation" and fault.active(t):
                 i, cap_v, cap_w = fault.robot, fault.level * self.cfg.v_max, fault.level * (
                     self.cfg.omega_max)  # fmt: skip
+                li = np.nonzero(self.fault_runs[f_i, self.run])[0]
                 v, w = v.copy(), w.copy()
-                v[:, i] = np.clip(v[:, i], -cap_v, cap_v)
-                w[:, i] = np.clip(w[:, i], -cap_w, cap_w)
+                v[li, i] = np.clip(v[li, i], -cap_v, cap_v)
+                w[li, i] = np.clip(w[li, i], -cap_w, cap_w)
         return v, w
 
     # -- records ----------------------------------------------------------------------------

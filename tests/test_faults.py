@@ -283,3 +283,22 @@ def test_every_fault_at_once_keeps_the_state_sound_and_is_counted():
     assert s.faults_injected.tolist() == started.reindex(s.run, fill_value=0).tolist()
     long_runs = s.t_end_s > 30.0
     assert (s.faults_injected[long_runs] == 5).all() and s.leader_failed[long_runs].all()
+
+
+def test_a_fault_in_some_runs_leaves_the_others_bit_for_bit():
+    # Run 1 of three has its leader's sensors stuck; runs 0 and 2 equal a fault-free batch.
+    w = load_world("four-obstacles")
+    fault = Fault("sensor-stuck", robot=0, start_s=1.0, runs=(1,))
+    cfg = SimConfig(t_max=20.0, sensor=replace(SimConfig().sensor, noise_sigma=1.0))
+    faulty = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1, 2],
+                          config=replace(cfg, faults=(fault,))).result  # fmt: skip
+    clean = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1, 2], config=cfg).result
+    for r in (0, 2):
+        assert np.array_equal(faulty.poses[:, r], clean.poses[:, r])
+    assert not np.array_equal(faulty.ranges[:, 1], clean.ranges[:, 1])
+    assert faulty.summary().faults_injected.tolist() == [0, 1, 0]
+    with pytest.raises(ValueError, match="names runs"):
+        simulate(w, leader=GoToTarget(), follower=GoToTarget(), seeds=[0],
+                 config=SimConfig(t_max=1.0, faults=(replace(fault, runs=(4,)),)))  # fmt: skip
+    with pytest.raises(ValueError, match="`runs`"):
+        Fault("sensor-nan", robot=0, runs=[1])

@@ -1,0 +1,244 @@
+"""The package's limits: the inputs it refuses and the faults it survives, as tables.
+
+:func:`refused_inputs` calls the public API with a catalogue of bad inputs, one per kind of
+mistake, and tabulates the error each gets; :func:`survived_faults` runs the paper's
+formation under each fault of :mod:`formation.faults` and tabulates what the summary says.
+Both feed the book's "Limits and failure modes" chapter; the tests check that every refusal
+names its culprit and that every faulted run stays sound.
+"""
+
+import contextlib
+import io
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["refused_inputs", "survived_faults"]
+
+
+def _box(**extra):
+    doc = {"name": "box", "description": "", "size_px": [200, 150], "px_per_cm": 1.8,
+           "start": {"x": 60, "y": 75, "heading_deg": 0},
+           "target": {"x": 170, "y": 75, "radius": 10},
+           "formation": {"a_d": 30, "phi_d_deg": 180, "b": 10}}  # fmt: skip
+    doc.update(extra)
+    return doc
+
+
+def _catalogue():
+    """(area, what is wrong, culprit the message must name, call) for every refusal shown."""
+    from formation import fuzzy, kinematics, sensors, sim, world
+    from formation.experiments import run_scenario
+    from formation.faults import Fault
+
+    parse = lambda **kw: world.parse_world(_box(**kw), source="mine.toml")  # noqa: E731
+    tiny = {"lo": fuzzy.GaussianSet(0.0, 1.0), "hi": fuzzy.GaussianSet(10.0, 1.0)}
+    a_in = fuzzy.InputVariable("a", (0.0, 10.0), tiny)
+    v_out = fuzzy.OutputVariable("v", (0.0, 10.0), tiny, fallback=0.0)
+    it2 = fuzzy.paper_flc("it2")
+    open_world = world.load_world("open")
+    return [
+        ("fuzzy sets", "sigma <= 0", "`sigma`", lambda: fuzzy.GaussianSet(0.0, -0.5)),
+        ("fuzzy sets", "c1 > c2", "`c1`", lambda: fuzzy.IT2GaussianSet(2.0, 1.0, 1.0)),
+        ("fuzzy sets", "corners out of order", "`b`", lambda: fuzzy.TriangularSet(0, 3, 2)),
+        ("rule tables", "empty table", "`rows`", lambda: fuzzy.RuleTable(("a",), ("v",), ())),
+        ("rule tables", "contradictory rules", "`rows`",
+         lambda: fuzzy.RuleTable(("a",), ("v",), (("lo", "lo"), ("lo", "hi")))),
+        ("rule tables", "the same rule twice", "`rows`",
+         lambda: fuzzy.RuleTable(("a",), ("v",), (("lo", "lo"), ("lo", "lo")))),
+        ("rule tables", "unknown set name in a rule", "`rules`",
+         lambda: fuzzy.IT2System([a_in], [v_out], fuzzy.RuleTable(("a",), ("v",),
+                                                                  (("mid", "lo"),)))),
+        ("systems", "NaN range reading", "`x`", lambda: it2.infer([np.nan, 100.0, 100.0])),
+        ("systems", "negative range reading", "`x`", lambda: it2.infer([-5.0, 100.0, 100.0])),
+        ("systems", "reading beyond the domain", "`x`", lambda: it2.infer([300.0, 900.0, 9.0])),
+        ("type reduction", "lower firing above upper", "`f_lower`",
+         lambda: fuzzy.type_reduce([0.0], [1.0], [0.9], [0.5])),
+        ("kinematics", "NaN velocity", "`v`",
+         lambda: kinematics.unicycle_step([0, 0, 0], v=np.nan, omega=0.0, dt=0.1)),
+        ("kinematics", "negative time step", "`dt`",
+         lambda: kinematics.unicycle_step([0, 0, 0], v=1.0, omega=0.0, dt=-0.1)),
+        ("sensors", "negative maximum range", "`max_range`",
+         lambda: sensors.SensorModel(max_range=-300.0)),
+        ("sensors", "NaN pose", "`poses`",
+         lambda: sensors.read_ranges(open_world, [[np.nan, 0.0, 0.0]])),
+        ("geometry", "NaN ray origin", "`origins`",
+         lambda: world.ray_cast(open_world, [np.nan, 1.0], 0.0)),
+        ("environment files", "unknown key", "`colour`", lambda: parse(colour="red")),
+        ("environment files", "field in the wrong unit", "`start.heading_rad`",
+         lambda: parse(start={"x": 60, "y": 75, "heading_rad": 0})),
+        ("environment files", "negative radius", "`circles[0].radius`",
+         lambda: parse(circles=[{"center": [100, 30], "radius": -5}])),
+        ("environment files", "start overlapping an obstacle", "`start`",
+         lambda: parse(circles=[{"center": [40, 80], "radius": 10}])),
+        ("environment files", "unreachable target", "`target`",
+         lambda: parse(walls=[{"points": [[120, 0], [120, 125]]}])),
+        ("environment files", "malformed TOML", "broken.toml: not valid TOML",
+         lambda: _load_text("x = [")),
+        ("simulation", "robots spawned overlapping", "`start_poses`",
+         lambda: sim.simulate(open_world, leader=sim.GoToTarget(), follower=sim.GoToTarget(),
+                              seeds=[0], start_poses=[[200, 200, 0], [220, 200, 0]])),
+        ("simulation", "negative seed", "`seeds`",
+         lambda: run_scenario("open", leader="it2", follower="it2", seeds=[-1])),
+        ("simulation", "control period 0", "`dt`", lambda: sim.SimConfig(dt=0.0)),
+        ("simulation", "a dict for the config", "`config`",
+         lambda: sim.simulate(open_world, leader=sim.GoToTarget(), follower=sim.GoToTarget(),
+                              seeds=[0], config={"dt": 0.1})),
+        ("faults", "a fault given by name", "`faults`",
+         lambda: sim.SimConfig(faults=("sensor-nan",))),
+        ("faults", "saturation level above 1", "`level`",
+         lambda: Fault("actuator-saturation", robot=0, level=1.5)),
+        ("command line", "--runs 0", "--runs", lambda: _cli(["--runs", "0"])),
+        ("command line", "--sensor-noise nan", "--sensor-noise",
+         lambda: _cli(["--sensor-noise", "nan"])),
+        ("command line", "unknown environment", "--env", lambda: _cli(["--env", "moon"])),
+        ("command line", "unknown option", "--colour", lambda: _cli(["--colour", "red"])),
+    ]  # fmt: skip
+
+
+def _load_text(text):
+    """Load an environment file holding ``text`` (from a temporary folder)."""
+    import tempfile
+    from pathlib import Path
+
+    from formation.world import load_world
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "broken.toml"
+        path.write_text(text)
+        return load_world(path)
+
+
+class _CommandLineError(ValueError):
+    """The one line a command-line user sees, carried as an exception for the table."""
+
+
+def _cli(extra):
+    """Run ``python -m formation run`` in process with ``extra`` arguments; raise its error."""
+    from formation.cli import main
+
+    argv = ["run", "--env", "open", "--leader", "it2", "--follower", "it2", "--out",
+            "unused-output-folder", "--t-max", "0.1", *extra]  # fmt: skip
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(argv)
+    except SystemExit as stop:
+        code = stop.code
+    if code != 2:
+        raise RuntimeError(f"the command line accepted {extra}")
+    raise _CommandLineError(err.getvalue().strip())
+
+
+def refused_inputs() -> pd.DataFrame:
+    """Call the API with a catalogue of bad inputs and tabulate the error each gets.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per bad input: ``area``, ``input`` (what is wrong), ``culprit`` (what the
+        message must name), ``error`` (the exception's type; ``exit 2`` for the command
+        line, whose one-line message is what its user sees), ``message``, and ``named``
+        (bool: the message names the culprit). A call that does not fail gets
+        ``error = "accepted"``.
+
+    Examples
+    --------
+    >>> t = refused_inputs()
+    >>> bool(t.named.all()), sorted(set(t.error))
+    (True, ['TypeError', 'ValueError', 'exit 2'])
+    """
+    rows = []
+    for area, what, culprit, call in _catalogue():
+        try:
+            call()
+        except _CommandLineError as err:
+            error, message = "exit 2", str(err)
+        except (ValueError, TypeError) as err:
+            error, message = type(err).__name__, str(err)
+        else:
+            error, message = "accepted", ""
+        rows.append({"area": area, "input": what, "culprit": culprit, "error": error,
+                     "message": message, "named": culprit in message})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def survived_faults(*, env="four-obstacles", seed=0, t_max=130.0) -> pd.DataFrame:
+    """Run the IT2 formation under each kind of fault and tabulate what the summary says.
+
+    Parameters
+    ----------
+    env : str
+        Environment name.
+    seed : int
+        Seed of every run (the runs differ only by their faults).
+    t_max : float
+        Horizon of each run, s.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per scenario (one run each): ``scenario``; ``outcome`` and ``reached`` (the
+        leader, or a follower that took over, reached the target); ``collisions``,
+        ``faults_injected``, ``nonfinite_readings``, ``nonfinite_commands``,
+        ``leader_failed`` and ``takeover_time_s`` from the run's summary; ``sound`` (bool: no
+        NaN or infinity in any pose, velocity or reading, and no robot disc inside geometry
+        at any sample).
+
+    Notes
+    -----
+    The scenarios: no fault; the follower's front sensor dropped from 5 s to 25 s; all the
+    leader's sensors reading NaN from 10 s; the leader's sensors stuck from 0 s; the
+    follower's actuators saturated at 40 % from 5 s; the leader failing (stopping) at 20 s;
+    the follower vanishing at 20 s; all of the first five faults together; and, as a run of
+    its own, a control period of 1 s (ten times the usual). The faulty runs share one batch
+    (``Fault.runs`` puts each fault in its own run), so a run's trajectory is the one it
+    would have alone.
+    """
+    from dataclasses import replace
+
+    from formation import constants
+    from formation.experiments import run_scenario
+    from formation.faults import Fault
+    from formation.sim import SimConfig
+    from formation.world import disc_clearance, load_world
+
+    single = {
+        "follower front sensor dropped 5-25 s":
+            Fault("sensor-dropout", robot=1, start_s=5.0, end_s=25.0, sensor=1),
+        "leader sensors read NaN from 10 s": Fault("sensor-nan", robot=0, start_s=10.0),
+        "leader sensors stuck from 0 s": Fault("sensor-stuck", robot=0),
+        "follower actuators saturated at 40 %":
+            Fault("actuator-saturation", robot=1, start_s=5.0, level=0.4),
+        "leader fails (stops) at 20 s": Fault("robot-failure", robot=0, start_s=20.0),
+        "follower vanishes at 20 s":
+            Fault("robot-failure", robot=1, start_s=20.0, mode="disappear"),
+    }  # fmt: skip
+    names = ["no fault", *single, "five faults at once"]
+    together = len(names) - 1
+    faults = [replace(f, runs=(k,)) for k, f in enumerate(single.values(), start=1)]
+    faults += [replace(f, runs=(together,)) for f in list(single.values())[:5]]
+    w = load_world(env)
+    batch = run_scenario(w, leader="it2", follower="it2", seeds=[seed] * len(names),
+                         config=SimConfig(t_max=t_max, faults=tuple(faults))).result  # fmt: skip
+    slow = run_scenario(w, leader="it2", follower="it2", seeds=[seed],
+                        config=replace(SimConfig(t_max=t_max), dt=1.0)).result  # fmt: skip
+    rows = []
+    for res, labels in ((batch, names), (slow, ["control period 1 s"])):
+        s = res.summary()
+        gap = disc_clearance(w, res.poses[..., :2], radius=constants.ROBOT_RADIUS_PX)
+        gap = np.where(res.present, gap, np.inf).min(axis=(0, 2))
+        for r, label in enumerate(labels):
+            finite = all(np.isfinite(a[:, r]).all() for a in (res.poses, res.velocity,
+                                                              res.ranges))  # fmt: skip
+            rows.append({
+                "scenario": label, "outcome": s.outcome[r], "reached": bool(s.success[r]),
+                "collisions": int(s.collisions[r]),
+                "faults_injected": int(s.faults_injected[r]),
+                "nonfinite_readings": int(s.nonfinite_readings[r]),
+                "nonfinite_commands": int(s.nonfinite_commands[r]),
+                "leader_failed": bool(s.leader_failed[r]),
+                "takeover_time_s": float(s.takeover_time_s[r]),
+                "sound": bool(finite and gap[r] >= -1e-6),
+            })  # fmt: skip
+    return pd.DataFrame(rows)
