@@ -9,6 +9,9 @@ parts:
       - file: notebooks/02_fuzzy
       - file: notebooks/03_worlds
       - file: notebooks/05_fuzzy_vs_pid
+  - caption: Beyond the paper
+    chapters:
+      - file: notebooks/11_limits
   - caption: Accounting
     chapters:
       - file: book/scorecard
