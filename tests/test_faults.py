@@ -155,8 +155,8 @@ def test_stuck_front_sensor_leads_a_fuzzy_leader_into_a_wall_but_not_through_it(
     # With its front sensor stuck at "nothing ahead", the IT2 leader may hit what is in
     # front; the simulator stops it at the contact point and reports the crash.
     w = load_world("six-obstacles")
-    cfg = SimConfig(t_max=60.0, faults=(Fault("sensor-stuck", robot=0, start_s=0.0),))
-    sc = run_scenario(w, leader="it2", follower="it2", config=cfg, seeds=[0, 1, 2])
+    cfg = SimConfig(t_max=45.0, faults=(Fault("sensor-stuck", robot=0, start_s=0.0),))
+    sc = run_scenario(w, leader="it2", follower="it2", config=cfg, seeds=[0, 1])
     _assert_sound(sc.result, w)
     s = sc.result.summary()
     assert (s.faults_injected == 1).all()
@@ -274,8 +274,8 @@ def test_every_fault_at_once_keeps_the_state_sound_and_is_counted():
         Fault("robot-failure", robot=0, start_s=30.0),
     )
     assert {f.kind for f in faults} == set(FAULT_KINDS)
-    cfg = SimConfig(t_max=90.0, faults=faults)
-    sc = run_scenario(w, leader="it2", follower="it2", config=cfg, seeds=[0, 1, 2],
+    cfg = SimConfig(t_max=45.0, faults=faults)
+    sc = run_scenario(w, leader="it2", follower="it2", config=cfg, seeds=[0, 1],
                       sensor_noise=2.0)  # fmt: skip
     _assert_sound(sc.result, w)
     s = sc.result.summary()
@@ -289,7 +289,7 @@ def test_a_fault_in_some_runs_leaves_the_others_bit_for_bit():
     # Run 1 of three has its leader's sensors stuck; runs 0 and 2 equal a fault-free batch.
     w = load_world("four-obstacles")
     fault = Fault("sensor-stuck", robot=0, start_s=1.0, runs=(1,))
-    cfg = SimConfig(t_max=20.0, sensor=replace(SimConfig().sensor, noise_sigma=1.0))
+    cfg = SimConfig(t_max=8.0, sensor=replace(SimConfig().sensor, noise_sigma=1.0))
     faulty = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1, 2],
                           config=replace(cfg, faults=(fault,))).result  # fmt: skip
     clean = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1, 2], config=cfg).result

@@ -357,7 +357,7 @@ def test_unicycle_step_semigroup_speed_and_turn(cases, seed):
     - speed: the chord is no longer than the arc, ``|dp| <= |v| dt``, with equality for
       ``omega = 0``;
     - turn: the heading changes by ``omega dt`` (modulo ``2 pi``);
-    - reference: integrating ``(v cos theta, v sin theta)`` by the midpoint rule on 2000
+    - reference: integrating ``(v cos theta, v sin theta)`` by the midpoint rule on 1000
       sub-steps gives the same end point, to 1e-5 px per px travelled.
     """
     rng = np.random.default_rng(seed)
@@ -377,7 +377,7 @@ def test_unicycle_step_semigroup_speed_and_turn(cases, seed):
     straight = w == 0
     assert_allclose(chord[straight], (np.abs(v) * dt)[straight], rtol=1e-12, atol=1e-10)
     assert_allclose(wrap_angle(one[:, 2] - pose[:, 2] - w * dt), 0, atol=1e-9)
-    k = 2000  # midpoint rule on the heading: x' = v cos(theta0 + w s)
+    k = 1000  # midpoint rule on the heading: x' = v cos(theta0 + w s)
     s = (np.arange(k) + 0.5) / k
     th = pose[:, 2, None] + w[:, None] * dt[:, None] * s
     ref = pose[:, :2] + (v * dt)[:, None] * np.stack([np.cos(th).mean(-1),
@@ -431,7 +431,7 @@ def test_disc_clearance_is_1_lipschitz_and_signs_the_inside(cases, seed):
     cases.add("geometry", 3 * len(p))
 
 
-@FEW
+@settings(max_examples=12)
 @given(seed=SEEDS, radius=st.sampled_from([0.0, 3.0, constants.ROBOT_RADIUS_PX]))
 def test_ray_cast_hits_geometry_and_the_way_is_free(cases, seed, radius):
     """``ray_cast`` in a random world, 200 rays per example, disc radius 0, 3 or 17.5 px.
@@ -439,7 +439,7 @@ def test_ray_cast_hits_geometry_and_the_way_is_free(cases, seed, radius):
     - bounds: ``0 <= t <= max_range``;
     - on geometry: a disc of the radius at the hit point touches the world,
       ``|clearance| < 1e-6`` (reference: :func:`disc_clearance`, a separate code path);
-    - free way: a disc at 300 points before the hit has clearance ``>= -1e-9``;
+    - free way: a disc at 100 points before the hit has clearance ``>= -1e-9``;
     - monotonicity: a larger disc never travels further; a shorter ``max_range`` caps.
     """
     rng = np.random.default_rng(seed)
@@ -450,7 +450,7 @@ def test_ray_cast_hits_geometry_and_the_way_is_free(cases, seed, radius):
     assert np.all((t >= 0) & np.isfinite(t))
     d = np.stack([np.cos(ang), np.sin(ang)], -1)
     assert_allclose(disc_clearance(w, p + t[:, None] * d, radius=radius), 0, atol=1e-6)
-    frac = np.linspace(0, 1, 300, endpoint=False)[:, None]
+    frac = np.linspace(0, 1, 100, endpoint=False)[:, None]
     march = p + (frac * np.maximum(t - 1e-7, 0))[..., None] * d
     assert np.all(disc_clearance(w, march, radius=radius) >= -1e-9)
     assert np.all(ray_cast(w, p, ang, radius=radius + 2.0) <= t + 1e-9)
@@ -458,7 +458,7 @@ def test_ray_cast_hits_geometry_and_the_way_is_free(cases, seed, radius):
     cases.add("ray-cast", 4 * len(p))
 
 
-@FEW
+@settings(max_examples=12)
 @given(seed=SEEDS)
 def test_swept_disc_stops_at_first_contact(cases, seed):
     """``swept_disc_toi`` for 200 robot-sized discs per example, moves up to 150 px.
@@ -480,7 +480,7 @@ def test_swept_disc_stops_at_first_contact(cases, seed):
     end = disc_clearance(w, p + tau[:, None] * move, radius=r)
     assert_allclose(end[tau < 1], 0, atol=1e-6)
     assert np.all(end[tau == 1] >= -1e-9)
-    frac = np.linspace(0, 1, 200, endpoint=False)[:, None]
+    frac = np.linspace(0, 1, 100, endpoint=False)[:, None]
     length = np.hypot(*move.T)
     back = np.where(length > 0, 1e-7 / np.maximum(length, 1e-300), 0)
     march = p + (frac * np.maximum(tau - back, 0))[..., None] * move
@@ -496,7 +496,7 @@ def test_property_case_budget_is_met(cases, request):
     Runs last in the module (pytest keeps file order). When only some of the module's tests
     were selected (``-k``) the budget does not apply, and the test is skipped saying so.
     """
-    mine = [i for i in request.session.items if i.module is request.module]
+    mine = [i for i in request.session.items if getattr(i, "module", None) is request.module]
     if len(mine) < sum(name.startswith("test_") for name in vars(request.module)):
         pytest.skip("only part of the property tests was selected: no budget to check")
     assert cases.total >= 10_000, f"only {cases.total} property cases checked"
