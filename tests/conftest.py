@@ -8,10 +8,13 @@ from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# Every hypothesis test runs the same examples on every machine (CI cannot flake on a new
-# draw) and has no deadline (a loaded 2-core machine would trip it). A test's own
-# @settings(max_examples=...) keeps these two.
-settings.register_profile("formation", derandomize=True, deadline=None, print_blob=True)
+# Every hypothesis test runs the same examples on every machine and in every run (CI cannot
+# flake on a new draw; no example database replays old failures, so the case count is the
+# same each time) and has no deadline (a loaded 2-core machine would trip it). A test's own
+# @settings(max_examples=...) keeps these.
+settings.register_profile(
+    "formation", derandomize=True, database=None, deadline=None, print_blob=True
+)
 settings.load_profile("formation")
 
 _CASES = pytest.StashKey[dict]()
