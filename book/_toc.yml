@@ -16,6 +16,7 @@ parts:
     chapters:
       - file: notebooks/09_many_robots
       - file: notebooks/10_performance
+      - file: notebooks/11_limits
   - caption: Accounting
     chapters:
       - file: book/scorecard

@@ -14,6 +14,7 @@ References
    Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
 """
 
+import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -276,6 +277,9 @@ def _formation(world, shape, n_followers) -> Formation:
 def _config(config, *, sensor_noise, actuator_noise, leader_fails_at, leader_failure):
     """``config`` (``SimConfig()`` by default) with the scenario's noise and failure."""
     config = SimConfig() if config is None else config
+    for name, value in (("sensor_noise", sensor_noise), ("actuator_noise", actuator_noise)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"`{name}` must be finite and non-negative, got {value!r}")
     overrides = {}
     if sensor_noise:
         overrides["sensor"] = replace(config.sensor, noise_sigma=float(sensor_noise))

@@ -316,3 +316,19 @@ def test_run_events_rejects_bad_runs(run):
     sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=0.5))
     with pytest.raises(ValueError, match="`run` must be an integer in \\[0, 1\\)"):
         run_events(sc, run)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"sensor_noise": -1.0}, "`sensor_noise`"),
+        ({"actuator_noise": float("nan")}, "`actuator_noise`"),
+        ({"seeds": [-1]}, "`seeds`"),
+        ({"seeds": [1.5]}, "`seeds`"),
+        ({"seeds": []}, "`seeds`"),
+    ],
+    ids=["sensor-noise", "actuator-noise", "negative-seed", "fractional-seed", "no-seed"],
+)
+def test_run_scenario_refuses_bad_values(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        run_scenario("open", leader="it2", follower="it2", **kwargs)

@@ -238,3 +238,8 @@ def test_ranges_kernel_equals_numpy_with_one_world_per_run(rng):
         slow = _ranges_numpy(gs, xy[sel], theta[sel], present[sel], sensor=SensorModel(),
                              radius=R)  # fmt: skip
         np.testing.assert_array_equal(fast, slow)
+
+
+def test_read_ranges_refuses_non_finite_poses():
+    with pytest.raises(ValueError, match="`poses` must be finite"):
+        read_ranges(load_world("open"), [[100.0, np.nan, 0.0]])
