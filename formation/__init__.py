@@ -2,7 +2,8 @@
 
 The package follows the paper's sections: ``constants`` (the paper's numbers), and, as they
 land, ``kinematics`` (Eqs 1-16), ``fuzzy`` (Eqs 17-23, Table 1), ``world`` and ``sensors``
-(Section 4's environments), ``sim``, ``controllers``, ``metrics``, ``plotting`` and ``cli``.
+(Section 4's environments), ``sim``, ``controllers``, ``metrics``, ``sweep``, ``plotting``
+and ``cli``.
 This module re-exports the public names and does nothing else.
 """
 
@@ -15,6 +16,7 @@ from formation import (
     metrics,
     sensors,
     sim,
+    sweep,
     world,
 )
 
@@ -28,6 +30,7 @@ __all__ = [
     "metrics",
     "sensors",
     "sim",
+    "sweep",
     "world",
 ]
 __version__ = "0.1.0"

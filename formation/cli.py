@@ -5,6 +5,11 @@ seeded simulations of one scenario and writes ``DIR/summary.csv`` (one row per r
 a single run, ``DIR/trajectory.csv``. The same arguments give the same files, byte for byte.
 A bad argument exits with status 2 and a one-line message naming it; a finished command
 exits 0 whether or not the robots succeeded.
+
+``python -m formation sweep CONFIG.toml --out DIR`` runs a sweep (:mod:`formation.sweep`) on
+a local process pool with a progress bar; run again, it finishes the missing chunks. An
+interrupted sweep (Ctrl-C) keeps its finished chunks and exits 130. ``python -m formation
+plot DIR`` writes a sweep's standard figures into DIR as PNG files.
 """
 
 import argparse
@@ -127,6 +132,47 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--t-max", type=_positive, default=300.0, metavar="SECONDS",
                      help="time limit of a run (default 300)")  # fmt: skip
     run.set_defaults(subparser=run)
+
+    sweep = sub.add_parser("sweep", help="run a sweep file's configurations by seeds, resumably")
+    sweep.add_argument(
+        "config",
+        type=Path,
+        metavar="CONFIG.toml",
+        help="sweep file (see data/sweeps/example.toml)",
+    )
+    sweep.add_argument(
+        "--out",
+        required=True,
+        type=Path,
+        help="sweep folder (created; rerun with the same folder to resume)",
+    )
+    sweep.add_argument(
+        "--workers",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: the number of CPUs; 1: in this process)",
+    )
+    sweep.add_argument(
+        "--max-chunks",
+        type=_positive_int,
+        default=None,
+        metavar="N",
+        help="run at most N of the missing chunks, then stop",
+    )
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    sweep.set_defaults(subparser=sweep)
+
+    plot = sub.add_parser("plot", help="write a sweep folder's standard figures (PNG)")
+    plot.add_argument("directory", type=Path, metavar="DIR", help="sweep folder")
+    plot.add_argument(
+        "--x",
+        default=None,
+        metavar="FIELD",
+        help="x axis: sensor_noise, sensor_dropout, actuator_noise or fou_scale "
+        "(default: the first that varies)",
+    )
+    plot.set_defaults(subparser=plot)
     return parser
 
 
@@ -180,6 +226,70 @@ def _run(args, parser) -> int:
     return 0
 
 
+def _one_line(err) -> str:
+    return " ".join(str(err).split())
+
+
+def _sweep(args, parser) -> int:
+    from formation.sweep import (
+        InProcessExecutor,
+        SweepDirectoryError,
+        load_sweep,
+        missing_chunks,
+        run_sweep,
+    )
+
+    try:
+        sweep = load_sweep(args.config)
+        sweep.check()
+    except ValueError as err:
+        parser.error(f"argument CONFIG.toml: {_one_line(err)}")
+    total = len(sweep.chunks())
+    before = len(missing_chunks(sweep, args.out))
+    executor = InProcessExecutor() if args.workers == 1 else None
+    workers = None if args.workers == 1 else args.workers
+    try:
+        run_sweep(sweep, args.out, executor=executor, workers=workers,
+                  max_chunks=args.max_chunks, progress=not args.no_progress)  # fmt: skip
+    except SweepDirectoryError as err:
+        parser.error(f"argument --out: {_one_line(err)}")
+    except OSError as err:
+        parser.error(f"argument --out: cannot write into {str(args.out)!r}: {err.strerror}")
+    except KeyboardInterrupt:
+        left = len(missing_chunks(sweep, args.out))
+        print(f"interrupted: {total - left} of {total} chunks are saved in {args.out}; "
+              f"rerun the same command to finish", file=sys.stderr)  # fmt: skip
+        return 130
+    left = len(missing_chunks(sweep, args.out))
+    ran = before - left
+    done = f"wrote {args.out / 'results.csv'}" if not left else (
+        f"{left} chunks still missing: rerun to finish")  # fmt: skip
+    print(f"{sweep.n_runs} runs of {len(sweep.configs)} configurations in {total} chunks: "
+          f"{ran} ran now, {total - before} were done before; {done}")  # fmt: skip
+    return 0
+
+
+def _plot(args, parser) -> int:
+    from formation.sweep import SweepDirectoryError, load_results, read_manifest
+
+    try:
+        table = load_results(args.directory)
+        manifest = read_manifest(args.directory)
+    except SweepDirectoryError as err:
+        parser.error(f"argument DIR: {_one_line(err)}")
+    if table.empty:
+        parser.error(f"argument DIR: {str(args.directory)!r} has no finished run yet")
+    from formation.plotting.sweep import NOISE_AXES, save_sweep_figures
+
+    if args.x is not None and args.x not in NOISE_AXES:
+        parser.error(f"argument --x: must be one of {', '.join(NOISE_AXES)}, got {args.x!r}")
+    paths = save_sweep_figures(table, args.directory, x=args.x)
+    missing = int((~manifest["done"]).sum())
+    note = f" (partial: {missing} of {len(manifest)} chunks missing)" if missing else ""
+    print(f"{len(table)} runs{note}: wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line and return its exit status.
 
@@ -197,5 +307,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command == "run":
         return _run(args, args.subparser)
+    if args.command == "sweep":
+        return _sweep(args, args.subparser)
+    if args.command == "plot":
+        return _plot(args, args.subparser)
     parser.print_help()
     return 0

@@ -12,7 +12,9 @@ simulator recorded (:class:`formation.sim.SimResult`), per robot:
 - :func:`cycle_samples`: the number of samples per oscillation cycle of a signal, our reading
   of the paper's undefined "data ... for every cycle" (errata R5-3);
 - :func:`robot_summary`: all of them, one row per run and robot; :func:`batch_statistics`:
-  mean, spread and n over a batch, and :func:`format_mean_sd` to print them.
+  mean, spread and n over a batch, and :func:`format_mean_sd` to print them;
+- :func:`wilson_interval`: the Wilson score confidence interval of a success rate, and
+  :func:`success_rate`: rates with their intervals, group by group.
 
 Arrays put time first, as the simulator records them: ``(T + 1, runs, robots, ...)``.
 
@@ -23,6 +25,7 @@ References
 """
 
 import math
+from statistics import NormalDist
 
 import numpy as np
 import pandas as pd
@@ -37,7 +40,9 @@ __all__ = [
     "formation_error",
     "formation_intact",
     "robot_summary",
+    "success_rate",
     "turn_rate_statistics",
+    "wilson_interval",
 ]
 
 #: Revolutions per minute in one radian per second: rpm = rad/s * 60 / (2 pi).
@@ -403,3 +408,118 @@ def format_mean_sd(stats, *, decimals=1):
     table = pd.DataFrame(out, index=stats.index)
     table["n"] = stats.xs("n", axis=1, level=1).max(axis=1).astype(int)
     return table
+
+
+def wilson_interval(successes, n, *, confidence=0.95):
+    """Wilson score confidence interval of a binomial proportion.
+
+    Parameters
+    ----------
+    successes : (...) array_like of int
+        Number of successes, ``0 <= successes <= n``.
+    n : (...) array_like of int
+        Number of trials, >= 0; broadcast against ``successes``.
+    confidence : float
+        Confidence level, in (0, 1); 0.95 by default.
+
+    Returns
+    -------
+    lower, upper : ndarray
+        The interval's ends, of the broadcast shape, within [0, 1]; NaN where ``n`` is 0.
+
+    Raises
+    ------
+    ValueError
+        If a count is not a whole number, ``successes`` is outside ``[0, n]``, or
+        ``confidence`` is outside (0, 1).
+
+    Notes
+    -----
+    With :math:`\\hat p = k / n` and :math:`z` the standard normal quantile of
+    :math:`1 - (1 - c)/2` (1.95996 for :math:`c = 0.95`), the interval is the set of
+    :math:`p` with :math:`|\\hat p - p| \\le z \\sqrt{p (1 - p) / n}` [2]_:
+
+    .. math::
+
+        \\frac{k + z^2/2}{n + z^2} \\pm \\frac{z}{n + z^2} \\sqrt{\\frac{k (n - k)}{n}
+        + \\frac{z^2}{4}}.
+
+    Unlike the normal ("Wald") interval :math:`\\hat p \\pm z \\sqrt{\\hat p (1 - \\hat p)/n}`, it
+    keeps its coverage near 0 and 1 and never leaves [0, 1]: 0 successes out of 20 give
+    [0, 0.161], not [0, 0]. Newcombe [3]_ compares it with six other intervals and
+    recommends it.
+
+    References
+    ----------
+    .. [2] E. B. Wilson, "Probable inference, the law of succession, and statistical
+       inference", J. Am. Stat. Assoc. 22 (1927) 209-212.
+    .. [3] R. G. Newcombe, "Two-sided confidence intervals for the single proportion:
+       comparison of seven methods", Statistics in Medicine 17 (1998) 857-872.
+
+    Examples
+    --------
+    >>> lo, hi = wilson_interval([0, 81], [20, 263])
+    >>> lo.round(4).tolist(), hi.round(4).tolist()
+    ([0.0, 0.2553], [0.1611, 0.3662])
+    """
+    confidence = float(confidence)
+    if not (0.0 < confidence < 1.0):
+        raise ValueError(f"`confidence` must be in (0, 1), got {confidence!r}")
+    k, n = np.broadcast_arrays(np.asarray(successes, dtype=float), np.asarray(n, dtype=float))
+    for name, value in (("successes", k), ("n", n)):
+        if not np.all(np.isfinite(value) & (value == np.round(value))):
+            raise ValueError(f"`{name}` must hold whole numbers, got {value.tolist()}")
+    if np.any((k < 0) | (k > n)):
+        raise ValueError(f"`successes` must be in [0, n], got {k.tolist()} with `n` {n.tolist()}")
+    z = NormalDist().inv_cdf(1.0 - (1.0 - confidence) / 2.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        centre = (k + z * z / 2.0) / (n + z * z)
+        half = z / (n + z * z) * np.sqrt(k * (n - k) / n + z * z / 4.0)
+    lower = np.where(n > 0, np.clip(centre - half, 0.0, 1.0), np.nan)
+    upper = np.where(n > 0, np.clip(centre + half, 0.0, 1.0), np.nan)
+    return lower, upper
+
+
+def success_rate(table, *, by, column="success", confidence=0.95):
+    """Success rate of each group of runs, with its Wilson confidence interval.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per run.
+    by : list of str
+        Columns that name a group (e.g. controllers and noise level).
+    column : str
+        The boolean column that says whether a run succeeded.
+    confidence : float
+        Confidence level of the interval, in (0, 1).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group, in the order the groups first appear, with the ``by`` columns and
+        ``n`` (runs), ``successes``, ``rate`` (``successes / n``), ``lower`` and ``upper``
+        (:func:`wilson_interval`).
+
+    Raises
+    ------
+    ValueError
+        If a column is missing or ``column`` is not boolean.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"ctrl": ["a", "a", "a", "b"], "success": [True, True, False, True]})
+    >>> r = success_rate(t, by=["ctrl"])
+    >>> r[["ctrl", "n", "successes"]].values.tolist(), r["lower"].round(3).tolist()
+    ([['a', 3, 2], ['b', 1, 1]], [0.208, 0.207])
+    """
+    missing = [c for c in [*by, column] if c not in table.columns]
+    if missing:
+        raise ValueError(f"`table` has no columns {missing}")
+    if table[column].dtype != bool:
+        raise ValueError(f"`column` {column!r} must be boolean, got dtype {table[column].dtype}")
+    groups = table.groupby(list(by), sort=False)[column]
+    out = pd.DataFrame({"n": groups.size(), "successes": groups.sum().astype(int)}).reset_index()
+    out["rate"] = out["successes"] / out["n"]
+    out["lower"], out["upper"] = wilson_interval(out["successes"], out["n"], confidence=confidence)
+    return out

@@ -8,6 +8,14 @@ from formation.plotting.fuzzy import plot_control_surface, plot_firing_boxes, pl
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
 from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_time_series
+from formation.plotting.sweep import (
+    NOISE_AXES,
+    plot_collisions,
+    plot_success_rate,
+    plot_time_to_target,
+    save_sweep_figures,
+    sweep_axis,
+)
 from formation.plotting.world import (
     draw_grid,
     draw_robots,
@@ -18,12 +26,14 @@ from formation.plotting.world import (
 
 __all__: list[str] = [
     "EVENT_MARKERS",
+    "NOISE_AXES",
     "draw_grid",
     "draw_robot",
     "draw_robots",
     "draw_sensor_rays",
     "draw_trajectories",
     "draw_world",
+    "plot_collisions",
     "plot_control_surface",
     "plot_firing_boxes",
     "plot_formation_geometry",
@@ -32,5 +42,9 @@ __all__: list[str] = [
     "plot_paths",
     "plot_run",
     "plot_step_responses",
+    "plot_success_rate",
     "plot_time_series",
+    "plot_time_to_target",
+    "save_sweep_figures",
+    "sweep_axis",
 ]
