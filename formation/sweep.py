@@ -724,7 +724,8 @@ def run_sweep(sweep, directory, *, executor=None, workers=None, max_chunks=None,
 
     Examples
     --------
-    >>>     >>> c = ScenarioConfig(env="open", leader="it2", follower="it2", t_max=2.0)
+    >>> import tempfile
+    >>> c = ScenarioConfig(env="open", leader="it2", follower="it2", t_max=2.0)
     >>> with tempfile.TemporaryDirectory() as d:
     ...     t = run_sweep(Sweep(configs=(c,), seeds=(0, 1, 2), chunk_size=2), d,
     ...                   executor=InProcessExecutor())
@@ -907,7 +908,8 @@ def load_results(directory) -> pd.DataFrame:
 
     Examples
     --------
-    >>>     >>> c = ScenarioConfig(env="open", leader="it2", follower="it2", t_max=2.0)
+    >>> import tempfile
+    >>> c = ScenarioConfig(env="open", leader="it2", follower="it2", t_max=2.0)
     >>> with tempfile.TemporaryDirectory() as d:
     ...     _ = run_sweep(Sweep(configs=(c,), seeds=(0, 1, 2), chunk_size=2), d,
     ...                   executor=InProcessExecutor(), max_chunks=1)

@@ -4,6 +4,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from numpy.testing import assert_allclose
+from scipy import optimize, stats
 
 from formation.metrics import (
     RAD_S_TO_RPM,
@@ -13,7 +14,9 @@ from formation.metrics import (
     formation_error,
     formation_intact,
     robot_summary,
+    success_rate,
     turn_rate_statistics,
+    wilson_interval,
 )
 from formation.sensors import SensorModel
 from formation.sim import ConstantController, Formation, GoToTarget, SimConfig, simulate
@@ -194,3 +197,77 @@ def test_format_mean_sd_one_value_and_none():
     out = format_mean_sd(batch_statistics(table, by=["g"], columns=["x", "y"]), decimals=2)
     assert out.loc["a"].tolist() == ["1.50 ± 0.71", "-", 2]
     assert out.loc["b"].tolist() == ["5.00", "1.00", 1]
+
+
+# --- Wilson interval ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("k", "n", "lower", "upper"),
+    [(81, 263, 0.2553, 0.3662), (15, 148, 0.0624, 0.1605), (0, 20, 0.0, 0.1611),
+     (1, 29, 0.0061, 0.1718)],
+    ids=["81-of-263", "15-of-148", "0-of-20", "1-of-29"],
+)  # fmt: skip
+def test_wilson_interval_matches_newcombe_1998(k, n, lower, upper):
+    # Newcombe (1998), Statistics in Medicine 17:857-872, Table II, method 3 (score interval
+    # without continuity correction), given to 4 decimals.
+    lo, hi = wilson_interval(k, n)
+    assert_allclose([lo, hi], [lower, upper], atol=5e-5)
+
+
+@pytest.mark.parametrize("confidence", [0.8, 0.95, 0.99], ids=["80", "95", "99"])
+def test_wilson_interval_ends_are_where_the_score_test_is_on_the_edge(rng, confidence):
+    # Independent definition: the interval is {p : |k/n - p| <= z sqrt(p (1 - p) / n)}. Find
+    # its ends by root finding on each side of k/n, with z from scipy.
+    z = stats.norm.ppf(0.5 + confidence / 2)
+    n = rng.integers(1, 500, size=40)
+    k = rng.integers(0, n + 1)
+    lo, hi = wilson_interval(k, n, confidence=confidence)
+    for ki, ni, l_, h_ in zip(k, n, lo, hi, strict=True):
+        p_hat = ki / ni
+
+        def score(p, ki=ki, ni=ni, p_hat=p_hat):
+            return (p_hat - p) ** 2 - z * z * p * (1 - p) / ni
+
+        # The score is negative strictly inside the interval, positive outside; at k = 0 (or
+        # k = n) p = 0 (or 1) is itself a root, the interval's other end is the other root.
+        inner = min(max(p_hat, 1e-12), 1 - 1e-12)
+        want_lo = 0.0 if ki == 0 else optimize.brentq(score, 0.0, inner, xtol=1e-14)
+        want_hi = 1.0 if ki == ni else optimize.brentq(score, inner, 1.0, xtol=1e-14)
+        assert_allclose([l_, h_], [want_lo, want_hi], atol=1e-10, err_msg=f"{ki} of {ni}")
+
+
+def test_wilson_interval_broadcasts_and_gives_nan_for_no_trials():
+    lo, hi = wilson_interval([[0], [3]], [3, 10, 3])
+    assert lo.shape == hi.shape == (2, 3)
+    assert hi[1, 2] == 1.0 and 0 < lo[1, 2] < 1  # 3 of 3: the upper end is 1, the lower is not
+    assert lo[0, 0] == 0.0 and 0 < hi[0, 0] < 1
+    lo, hi = wilson_interval(0, 0)
+    assert np.isnan(lo) and np.isnan(hi)
+
+
+@pytest.mark.parametrize(
+    ("k", "n", "confidence", "named"),
+    [(5, 4, 0.95, "`successes`"), (-1, 4, 0.95, "`successes`"), (1.5, 4, 0.95, "`successes`"),
+     (1, np.nan, 0.95, "`n`"), (1, 4, 1.0, "`confidence`"), (1, 4, 0.0, "`confidence`")],
+    ids=["above-n", "negative", "fraction", "nan-n", "confidence-1", "confidence-0"],
+)  # fmt: skip
+def test_wilson_interval_rejects_bad_counts(k, n, confidence, named):
+    with pytest.raises(ValueError, match=named):
+        wilson_interval(k, n, confidence=confidence)
+
+
+def test_success_rate_counts_groups_in_order_of_appearance():
+    t = pd.DataFrame({"ctrl": ["b", "a", "b", "b", "a"],
+                      "success": [True, False, False, True, False]})  # fmt: skip
+    r = success_rate(t, by=["ctrl"])
+    assert r["ctrl"].tolist() == ["b", "a"]
+    assert r["n"].tolist() == [3, 2] and r["successes"].tolist() == [2, 0]
+    assert_allclose(r["rate"], [2 / 3, 0.0])
+    lo, hi = wilson_interval([2, 0], [3, 2])
+    assert_allclose(r["lower"], lo) and assert_allclose(r["upper"], hi)
+
+
+def test_success_rate_rejects_a_non_boolean_column():
+    with pytest.raises(ValueError, match="must be boolean"):
+        success_rate(pd.DataFrame({"g": [1], "success": [1]}), by=["g"])
