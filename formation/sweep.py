@@ -834,8 +834,9 @@ def _save(directory, chunk, future) -> None:
     try:
         rows = future.result()
     except Exception as err:
-        err.add_note(f"in chunk {chunk.index} (configuration {chunk.config_index + 1}, "
-                     f"seeds {chunk.seeds[0]}..{chunk.seeds[-1]})")  # fmt: skip
+        seeds = f"{chunk.seeds[0]}..{chunk.seeds[-1]}"
+        err.add_note(f"in chunk {chunk.index} (config {chunk.config_index}, seeds {seeds}; "
+                     f"numbered as in manifest.csv)")  # fmt: skip
         raise
     _write_atomically(path, _csv(rows))
 

@@ -436,7 +436,8 @@ def test_run_sweep_failing_chunk_names_it_and_keeps_the_others(tmp_path):
     s, d = _tiny_sweep(), tmp_path / "failed"
     with pytest.raises(RuntimeError, match="boom") as info:
         run_sweep(s, d, executor=FailingExecutor(2))
-    assert any("in chunk 2 (configuration 1, seeds 4..4)" in n for n in info.value.__notes__)
+    note = "in chunk 2 (config 0, seeds 4..4; numbered as in manifest.csv)"
+    assert note in info.value.__notes__
     assert read_manifest(d)["done"].tolist()[:3] == [True, True, False]
 
 
