@@ -665,8 +665,9 @@ def _prepare(sweep, directory) -> None:
     manifest_path = directory / "manifest.csv"
     if not manifest_path.exists() or manifest_path.read_text() != manifest:
         _write_atomically(manifest_path, manifest)
-    for stale in (directory / "chunks").glob(".*.tmp"):  # left by a killed run
-        stale.unlink(missing_ok=True)
+    for folder in (directory, directory / "chunks"):  # temporary files of a killed run
+        for stale in folder.glob(".*.tmp"):
+            stale.unlink(missing_ok=True)
 
 
 def _ignore_sigint():
