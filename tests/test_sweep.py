@@ -163,10 +163,11 @@ def test_chunk_keys_differ_by_configuration_and_seeds_and_are_stable_across_proc
     code = ("from tests.test_sweep import _tiny_sweep; "
             "print(' '.join(c.key for c in _tiny_sweep().chunks()))")  # fmt: skip
     root = Path(__file__).resolve().parents[1]
-    for hash_seed in ("1", "2"):  # str hashing differs between these processes; keys must not
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                             cwd=root, env={"PYTHONHASHSEED": hash_seed}, check=True)  # fmt: skip
-        assert out.stdout.split() == keys
+    # Another process with another str hashing (this one's is random or set otherwise).
+    hash_seed = "2" if sys.flags.hash_randomization == 0 else "1"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         cwd=root, env={"PYTHONHASHSEED": hash_seed}, check=True)  # fmt: skip
+    assert out.stdout.split() == keys
 
 
 @pytest.mark.parametrize(
