@@ -17,6 +17,14 @@ from formation.plotting.fuzzy import (
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
 from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_runs, plot_time_series
+from formation.plotting.sweep import (
+    NOISE_AXES,
+    plot_collisions,
+    plot_success_rate,
+    plot_time_to_target,
+    save_sweep_figures,
+    sweep_axis,
+)
 from formation.plotting.world import (
     draw_grid,
     draw_robots,
@@ -27,6 +35,7 @@ from formation.plotting.world import (
 
 __all__: list[str] = [
     "EVENT_MARKERS",
+    "NOISE_AXES",
     "OUTCOME_COLOURS",
     "animate_run",
     "animation_html",
@@ -39,6 +48,7 @@ __all__: list[str] = [
     "draw_world",
     "frame_samples",
     "plot_block_diagram",
+    "plot_collisions",
     "plot_control_surface",
     "plot_disc_view",
     "plot_failure_outcomes",
@@ -51,5 +61,9 @@ __all__: list[str] = [
     "plot_run",
     "plot_runs",
     "plot_step_responses",
+    "plot_success_rate",
     "plot_time_series",
+    "plot_time_to_target",
+    "save_sweep_figures",
+    "sweep_axis",
 ]
