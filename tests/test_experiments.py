@@ -285,12 +285,13 @@ def test_outcome_agreement_rejects_unpaired_batches():
 
 def _corridor():
     """A 400 x 200 world with a thin wall at x = 300, the start at (100, 100) heading +x."""
+    # The wall leaves 20 px gaps, too narrow for a robot: unreachable by design.
     return parse_world({
         "name": "corridor", "description": "test", "size_px": [400, 200], "px_per_cm": 1.8,
         "start": {"x": 100, "y": 100, "heading_deg": 0},
         "target": {"x": 360, "y": 30, "radius": 10},
         "walls": [{"points": [[300, 20], [300, 180]]}],
-    })  # fmt: skip
+    }, require_reachable=False)  # fmt: skip
 
 
 def test_run_events_names_robots_by_their_starting_role():
