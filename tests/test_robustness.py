@@ -1,0 +1,205 @@
+"""Tests of formation.robustness: the grid runner and the tests of the paper's claims."""
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from formation.experiments import run_scenario
+from formation.robustness import (
+    GRID_COLUMNS,
+    cell_table,
+    check_completes_after_failure,
+    check_noise_tolerance,
+    check_non_inferiority,
+    check_smoother,
+    jittered_worlds,
+    mcnemar_exact,
+    newcombe_interval,
+    run_grid,
+)
+from formation.sim import SimConfig
+
+
+def _exact_two_sided(b, c):
+    """Two-sided exact binomial p at 1/2, summed by hand (doubling the smaller tail)."""
+    n = b + c
+    tail = sum(math.comb(n, i) for i in range(min(b, c) + 1)) / 2**n
+    return min(1.0, 2 * tail)
+
+
+@pytest.mark.parametrize(
+    ("b", "c", "expected"),
+    [(0, 5, 2 / 32), (2, 8, 112 / 1024), (1, 1, 1.0), (0, 0, 1.0), (12, 3, None)],
+    ids=["0-5", "2-8", "1-1", "none", "12-3"],
+)
+def test_mcnemar_exact_matches_hand_computed_binomial(b, c, expected):
+    expected = _exact_two_sided(b, c) if expected is None else expected
+    assert mcnemar_exact(b, c) == pytest.approx(expected, rel=1e-12)
+    assert mcnemar_exact(c, b) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize(("b", "c"), [(-1, 3), (1.5, 2)], ids=["negative", "fraction"])
+def test_mcnemar_exact_rejects_bad_counts(b, c):
+    with pytest.raises(ValueError, match="`b`"):
+        mcnemar_exact(b, c)
+
+
+# Newcombe (1998), Table II, method 10 (score interval, hybrid): published worked examples.
+@pytest.mark.parametrize(
+    ("k1", "n1", "k2", "n2", "lower", "upper"),
+    [(56, 70, 48, 80, 0.0524, 0.3339), (9, 10, 3, 10, 0.1705, 0.8090)],
+    ids=["56/70-48/80", "9/10-3/10"],
+)
+def test_newcombe_interval_matches_published_examples(k1, n1, k2, n2, lower, upper):
+    lo, hi = newcombe_interval(k1, n1, k2, n2)
+    assert (lo, hi) == pytest.approx((lower, upper), abs=5e-5)
+
+
+def test_newcombe_interval_is_antisymmetric_and_covers_zero_for_equal_rates():
+    lo, hi = newcombe_interval(30, 50, 12, 40)
+    lo2, hi2 = newcombe_interval(12, 40, 30, 50)
+    assert (lo2, hi2) == pytest.approx((-hi, -lo), abs=1e-12)
+    lo, hi = newcombe_interval(20, 40, 20, 40)
+    assert lo < 0 < hi
+
+
+def test_newcombe_interval_rejects_empty_group():
+    with pytest.raises(ValueError, match="`n1`"):
+        newcombe_interval(0, 0, 1, 2)
+
+
+def _paired_table(first, second, column, values_first, values_second, extra=None):
+    n = len(values_first)
+    base = {"env": "open", "sensor_noise": 0.0, "sensor_dropout": 0.0, "actuator_noise": 0.0,
+            "fou_scale": 1.0, "leader_failed": False, **(extra or {})}  # fmt: skip
+    a = pd.DataFrame({"pair": first, "seed": range(n), column: values_first, **base})
+    b = pd.DataFrame({"pair": second, "seed": range(n), column: values_second, **base})
+    return pd.concat([a, b], ignore_index=True)
+
+
+def _noise_table(it2_high, t1_high):
+    """Both pairs succeed in every run without noise; at 20 px as given."""
+    n = len(it2_high)
+    rows = []
+    for pair, high in (("it2/it2", it2_high), ("t1-8/t1-8", t1_high)):
+        for level, success in ((0.0, [True] * n), (20.0, high)):
+            rows.append(pd.DataFrame({"pair": pair, "env": "open", "sensor_noise": level,
+                                      "sensor_dropout": 0.0, "actuator_noise": 0.0,
+                                      "fou_scale": 1.0, "seed": range(n),
+                                      "success": success}))  # fmt: skip
+    return pd.concat(rows, ignore_index=True)
+
+
+@pytest.mark.parametrize(
+    ("it2_fails", "t1_fails", "expected"),
+    [(0, 10, "supported"), (10, 0, "contradicted"), (1, 2, "not supported")],
+    ids=["t1-drops", "it2-drops", "tie"],
+)
+def test_check_noise_tolerance_verdicts(it2_fails, t1_fails, expected):
+    n = 12
+    table = _noise_table([i >= it2_fails for i in range(n)], [i >= t1_fails for i in range(n)])
+    row = check_noise_tolerance(table)
+    assert row["verdict"] == expected
+    assert row["n"] == n
+    # with equal no-noise outcomes the test is McNemar's at the highest noise, by hand
+    b, c = max(t1_fails - it2_fails, 0), max(it2_fails - t1_fails, 0)
+    assert row["p_value"] == pytest.approx(_exact_two_sided(b, c), rel=1e-12)
+
+
+def test_check_noise_tolerance_needs_a_noise_level():
+    table = _noise_table([True] * 3, [True] * 3)
+    with pytest.raises(ValueError, match="`table`"):
+        check_noise_tolerance(table[table["sensor_noise"] == 0.0])
+
+
+@pytest.mark.parametrize(
+    ("k_it2", "k_t1", "expected"),
+    [(950, 950, "supported"), (700, 950, "contradicted"), (38, 40, "not supported")],
+    ids=["equal", "much-worse", "too-few"],
+)
+def test_check_non_inferiority_verdicts(k_it2, k_t1, expected):
+    n = 1000 if k_t1 > 100 else 40
+    table = pd.DataFrame({"pair": ["it2/it2"] * n + ["t1-27/t1-27"] * n,
+                          "success": [i < k_it2 for i in range(n)]
+                          + [i < k_t1 for i in range(n)]})  # fmt: skip
+    row = check_non_inferiority(table, margin=0.05)
+    assert row["verdict"] == expected
+    assert row["statistic"] == pytest.approx((k_it2 - k_t1) / n)
+
+
+def test_check_smoother_exact_signed_rank_by_hand():
+    # ten paired differences, all negative: exact two-sided p = 2 / 2**10 (hand count)
+    it2 = [1.0] * 10
+    pid = [1.0 + 0.1 * (i + 1) for i in range(10)]
+    row = check_smoother(_paired_table("it2/it2", "pid/pid", "omega_rate_rms_rad_s2", it2, pid))
+    assert row["p_value"] == pytest.approx(2 / 1024, rel=1e-12)
+    assert row["verdict"] == "supported"
+    row = check_smoother(_paired_table("it2/it2", "pid/pid", "omega_rate_rms_rad_s2", pid, it2))
+    assert row["verdict"] == "contradicted"
+
+
+@pytest.mark.parametrize(
+    ("successes", "expected"),
+    [(19, "supported"), (5, "contradicted"), (11, "not supported")],
+    ids=["most", "few", "half"],
+)
+def test_check_completes_after_failure_verdicts(successes, expected):
+    table = pd.DataFrame({"pair": "it2/it2", "leader_failed": [True] * 20 + [False] * 5,
+                          "success": [i < successes for i in range(20)] + [True] * 5})  # fmt: skip
+    row = check_completes_after_failure(table, pair="it2/it2")
+    assert row["n"] == 20
+    assert row["statistic"] == successes / 20
+    assert row["verdict"] == expected
+
+
+def test_jittered_worlds_same_seed_same_worlds():
+    a = jittered_worlds("six-obstacles", n_worlds=3, seed=4)
+    b = jittered_worlds("six-obstacles", n_worlds=3, seed=4)
+    for wa, wb in zip(a, b, strict=True):
+        assert np.array_equal(wa.start, wb.start)
+    assert not np.array_equal(a[0].start, a[1].start)
+
+
+def test_jittered_worlds_rejects_zero():
+    with pytest.raises(ValueError, match="`n_worlds`"):
+        jittered_worlds("open", n_worlds=0, seed=0)
+
+
+def test_run_grid_same_pair_twice_gives_identical_paired_runs():
+    t = run_grid(["four-obstacles"], [("it2", "it2"), ("it2", "it2")], runs=3, n_worlds=2,
+                 sensor_noise=[5.0], config=SimConfig(t_max=15.0))  # fmt: skip
+    assert list(t.columns[: len(GRID_COLUMNS)]) == list(GRID_COLUMNS)
+    first, second = t.iloc[:3].reset_index(drop=True), t.iloc[3:].reset_index(drop=True)
+    pd.testing.assert_frame_equal(first, second)
+    assert t["world_index"].tolist() == [0, 1, 0] * 2
+
+
+def test_run_grid_rejects_negative_noise():
+    with pytest.raises(ValueError, match="`sensor_noise`"):
+        run_grid(["open"], [("it2", "it2")], runs=1, n_worlds=1, sensor_noise=[-1.0])
+
+
+def test_fou_scale_zero_it2_runs_as_type1_8_rules():
+    # paper_flc("it2", fou_scale=0) is paper_flc("t1-8") and formation_flc("it2", fou_scale=0)
+    # is formation_flc("t1") (errata F9): so the it2/it2 pair must drive as t1-8/t1-8.
+    worlds = list(jittered_worlds("six-obstacles", n_worlds=2, seed=1))
+    common = {"seeds": [0, 1], "config": SimConfig(t_max=30.0), "sensor_noise": 5.0}
+    zero = run_scenario(worlds, leader="it2", follower="it2", fou_scale=0.0, **common)
+    t1 = run_scenario(worlds, leader="t1-8", follower="t1-8", **common)
+    full = run_scenario(worlds, leader="it2", follower="it2", **common)
+    np.testing.assert_allclose(zero.result.poses, t1.result.poses, atol=1e-6)
+    assert not np.allclose(full.result.poses, t1.result.poses, atol=1e-6)
+
+
+def test_cell_table_counts_time_only_over_successes():
+    t = pd.DataFrame({"pair": ["a", "a", "b"], "success": [True, False, False],
+                      "time_to_target_s": [10.0, 300.0, 300.0], "collisions": [0, 2, 1],
+                      "min_clearance_px": [4.0, 0.0, 1.0], "formation_rmse_px": [1.0, 2.0, 3.0],
+                      "omega_rate_rms_rad_s2": [0.1, 0.3, 0.2]})  # fmt: skip
+    c = cell_table(t, by=["pair"])
+    assert c["n"].tolist() == [2, 1]
+    assert c["time_to_target_s"].iloc[0] == 10.0
+    assert math.isnan(c["time_to_target_s"].iloc[1])
+    assert c["collisions"].tolist() == [1.0, 1.0]
