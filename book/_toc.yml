@@ -14,6 +14,7 @@ parts:
       - file: notebooks/07_table2
   - caption: Beyond the paper
     chapters:
+      - file: notebooks/08_robustness
       - file: notebooks/09_many_robots
       - file: notebooks/10_performance
       - file: notebooks/11_limits

@@ -122,12 +122,14 @@ def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor
              config=None) -> pd.DataFrame:  # fmt: skip
     """Run every cell of a grid of conditions, with paired runs across cells.
 
-    A cell is one world, one controller pair and one value of each noise axis; it runs
-    ``runs`` simulations as one batch (:func:`formation.experiments.run_scenario`). Run ``i``
-    of every cell of a world has the seed ``i`` and the jittered world ``i % n_worlds``, drawn
-    once per world by :func:`jittered_worlds` with the seed ``[seed, crc32(name)]`` (the same
-    whatever the other worlds of the grid), so that every controller and every noise level,
-    in this grid or another with the same ``seed``, meets the same worlds and seeds.
+    A cell is one world, one controller pair and one value of each noise axis, with ``runs``
+    simulations; the cells of every world with the same pair and noise run as one batch
+    (:func:`formation.experiments.run_scenario`), since a batch's cost is mostly per step.
+    Run ``i`` of every cell of a world has the seed ``i`` and the jittered world
+    ``i % n_worlds``, drawn once per world by :func:`jittered_worlds` with the seed
+    ``[seed, crc32(name)]`` (the same whatever the other worlds of the grid), so that every
+    controller and every noise level, in this grid or another with the same ``seed``, meets
+    the same worlds and seeds.
 
     Parameters
     ----------
@@ -186,27 +188,32 @@ def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor
     if not (isinstance(n_worlds, int) and not isinstance(n_worlds, bool) and n_worlds >= 1):
         raise ValueError(f"`n_worlds` must be a positive integer, got {n_worlds!r}")
     index = np.arange(runs) % n_worlds
-    tables = []
-    for env in envs:
+    cell_worlds, seeds = [], []
+    for env in envs:  # every world of the grid in one batch: a cell is one simulation
         worlds = jittered_worlds(env, n_worlds=n_worlds, seed=[seed, zlib.crc32(env.encode())])
-        cell_worlds = [worlds[i] for i in index]
-        for (leader, follower), (noise, dropout, actuator, fou) in itertools.product(
-            pairs, itertools.product(*axes)
-        ):
-            cfg = replace(config, sensor=replace(config.sensor, dropout_prob=dropout))
-            sc = run_scenario(cell_worlds, leader=leader, follower=follower, seeds=range(runs),
-                              config=cfg, sensor_noise=noise, actuator_noise=actuator,
-                              leader_fails_at=leader_fails_at, fou_scale=fou,
-                              record=False)  # fmt: skip
-            s = sc.summary()
-            s["env"] = s["env"].str.removesuffix("~jitter")
-            front = {"pair": f"{leader}/{follower}", "sensor_noise": noise,
-                     "sensor_dropout": dropout, "actuator_noise": actuator, "fou_scale": fou,
-                     "world_index": index}  # fmt: skip
-            for i, (name, value) in enumerate(front.items()):
-                s.insert(i, name, value)
-            tables.append(s)
-    return pd.concat(tables, ignore_index=True)
+        cell_worlds += [worlds[i] for i in index]
+        seeds += range(runs)
+    tables = []
+    for (leader, follower), (noise, dropout, actuator, fou) in itertools.product(
+        pairs, itertools.product(*axes)
+    ):
+        cfg = replace(config, sensor=replace(config.sensor, dropout_prob=dropout))
+        sc = run_scenario(cell_worlds, leader=leader, follower=follower, seeds=seeds,
+                          config=cfg, sensor_noise=noise, actuator_noise=actuator,
+                          leader_fails_at=leader_fails_at, fou_scale=fou,
+                          record=False)  # fmt: skip
+        s = sc.summary()
+        s["env"] = s["env"].str.removesuffix("~jitter")
+        front = {"pair": f"{leader}/{follower}", "sensor_noise": noise,
+                 "sensor_dropout": dropout, "actuator_noise": actuator, "fou_scale": fou,
+                 "world_index": np.tile(index, len(envs))}  # fmt: skip
+        for i, (name, value) in enumerate(front.items()):
+            s.insert(i, name, value)
+        tables.append(s)
+    table = pd.concat(tables, ignore_index=True)
+    order = {env: k for k, env in enumerate(envs)}  # rows by world, then as the cells ran
+    key = table["env"].map(order)
+    return table.iloc[np.argsort(key.to_numpy(), kind="stable")].reset_index(drop=True)
 
 
 def mcnemar_exact(b, c):
