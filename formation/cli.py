@@ -35,34 +35,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+def _integer(text, *, minimum, what):
+    """``text`` as an int of at least ``minimum``; else an argparse error saying ``what``."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"must be {what}, got {text!r}")
+    return value
+
+
 def _positive_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
-    return value
+    return _integer(text, minimum=1, what="a positive integer")
 
 
-def _seed(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a non-negative integer, got {text!r}")
-    return value
-
-
-def _count(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text!r}")
-    return value
+def _non_negative_int(text):
+    return _integer(text, minimum=0, what="a non-negative integer")
 
 
 def _non_negative(text):
@@ -104,7 +93,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--runs", type=_positive_int, default=1, help="batched runs, seeds S..S+R-1 (default 1)"
     )
-    run.add_argument("--seed", type=_seed, default=0, help="first seed S (default 0)")
+    run.add_argument("--seed", type=_non_negative_int, default=0, help="first seed S (default 0)")
     run.add_argument(
         "--sensor-noise",
         type=_non_negative,
@@ -145,7 +134,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="time limit of a run (default 300)")  # fmt: skip
     run.add_argument("--formation", choices=SHAPES, default="column", metavar="SHAPE",
                      help=f"formation, one of {', '.join(SHAPES)} (default column)")  # fmt: skip
-    run.add_argument("--followers", type=_count, default=1, metavar="N",
+    run.add_argument("--followers", type=_non_negative_int, default=1, metavar="N",
                      help="number of followers (default 1)")  # fmt: skip
     run.set_defaults(subparser=run)
 
