@@ -166,7 +166,8 @@ def _world(env) -> World:
 def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise=0.0,
                  actuator_noise=0.0, leader_fails_at=None, leader_failure="stop",
                  rules="corrected", fou_scale=1.0, takeover=True, n_followers=1,
-                 shape="column", record=True) -> Scenario:  # fmt: skip
+                 shape="column", leader_starts=None, run_noise=None,
+                 record=True) -> Scenario:  # fmt: skip
     """Run one scenario for every seed, as one batch.
 
     Parameters
@@ -203,6 +204,14 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
         Their formation (:func:`formation.shapes.formation_shape`), at a spacing of the
         world's ``a_d + b`` between neighbours (70 px: the column's, errata M1). ``"column"``
         is :meth:`formation.sim.Formation.from_world`.
+    leader_starts : (R, 3) array_like, optional
+        The leader's start pose ``(x, y, theta)`` (px, rad) of each of the R runs; the
+        followers start at their places behind it (:meth:`formation.sim.Formation.start_poses`).
+        By default every run starts at its world's ``start``.
+    run_noise : (R, 3) array_like, optional
+        Each run's own ``(sensor noise px, dropout probability, actuator noise)``, in place
+        of the config's and of ``sensor_noise`` and ``actuator_noise``
+        (:func:`formation.sim.simulate`): the cells of a noise grid as one batch.
     record : bool
         Keep the trajectories.
 
@@ -214,8 +223,9 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     Raises
     ------
     ValueError
-        If a sequence of worlds does not hold one world per seed, or its worlds' formation
-        settings differ.
+        If a sequence of worlds does not hold one world per seed, its worlds' formation
+        settings differ, ``leader_starts`` is not one finite pose per seed, or a start pose
+        puts a robot outside the area, in an obstacle or on another robot.
 
     Examples
     --------
@@ -255,10 +265,17 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
         fou_scale=fou_scale,
         rules=rules,
     )
+    start_poses = None
+    if leader_starts is not None:
+        starts = np.asarray(leader_starts, dtype=float)
+        if starts.shape != (len(seeds), 3) or not np.all(np.isfinite(starts)):
+            raise ValueError(f"`leader_starts` must hold one finite (x, y, theta) per seed, "
+                             f"shape ({len(seeds)}, 3), got shape {starts.shape}")  # fmt: skip
+        start_poses = np.stack([formation.start_poses(p) for p in starts])
     result = simulate(list(worlds) if several else world, leader=controllers.leader,
                       follower=controllers.follower, supervisor=controllers.supervisor,
                       seeds=seeds, config=config, formation=formation,
-                      record=record)  # fmt: skip
+                      start_poses=start_poses, run_noise=run_noise, record=record)  # fmt: skip
     return Scenario(world=world, leader=leader, follower=follower, controllers=controllers,
                     result=result, formation=formation, worlds=worlds)  # fmt: skip
 

@@ -26,16 +26,19 @@ References
    proportions or percentages", Psychometrika 12 (1947) 153-157.
 """
 
+import concurrent.futures as cf
 import itertools
 import math
+import multiprocessing
+import os
 import zlib
-from dataclasses import replace
 
 import numpy as np
 import pandas as pd
 from scipy import stats
 
 from formation.experiments import run_scenario
+from formation.kinematics import wrap_angle
 from formation.metrics import success_rate, wilson_interval
 from formation.sim import SimConfig
 from formation.world import World, jitter_world, load_world
@@ -44,6 +47,8 @@ __all__ = [
     "CELL_MEASURES",
     "GRID_COLUMNS",
     "HEADING_JITTER_RAD",
+    "MERGE_PRIMITIVES",
+    "START_JITTER_PX",
     "VERDICT_COLUMNS",
     "cell_table",
     "check_completes_after_failure",
@@ -53,7 +58,9 @@ __all__ = [
     "jittered_worlds",
     "mcnemar_exact",
     "newcombe_interval",
+    "process_pool",
     "run_grid",
+    "start_jitter",
     "verdict",
 ]
 
@@ -65,8 +72,12 @@ GRID_COLUMNS = ("pair", "sensor_noise", "sensor_dropout", "actuator_noise", "fou
 VERDICT_COLUMNS = ("claim", "test", "statistic", "p_value", "ci_low", "ci_high", "n", "verdict")
 
 
-#: Default start-heading jitter of :func:`jittered_worlds`: 5 degrees, in rad.
+#: Default start-heading jitter of :func:`jittered_worlds` and :func:`start_jitter`: 5 degrees,
+#: in rad.
 HEADING_JITTER_RAD = math.radians(5.0)
+
+#: Default start-position jitter of :func:`start_jitter`, px along each axis.
+START_JITTER_PX = 5.0
 
 
 def jittered_worlds(env, *, n_worlds, seed, obstacle_px=10.0, start_px=5.0,
@@ -117,19 +128,158 @@ def _values(name, values) -> tuple:
     return values
 
 
+def start_jitter(world, runs, *, seed, start_px=START_JITTER_PX,
+                 heading_rad=HEADING_JITTER_RAD) -> np.ndarray:  # fmt: skip
+    """Draw a randomised leader start pose for each of ``runs`` runs (errata B-1).
+
+    Parameters
+    ----------
+    world : World
+        The world whose ``start`` is perturbed.
+    runs : int
+        How many poses, >= 1.
+    seed : int or sequence of int
+        Seed of the :class:`numpy.random.Generator` that draws them.
+    start_px, heading_rad : float
+        The start moves by a vector uniform in ``[-start_px, start_px]^2`` and its heading
+        turns by an angle uniform in ``[-heading_rad, heading_rad]``.
+
+    Returns
+    -------
+    ndarray, shape (runs, 3)
+        Leader start poses ``(x, y, theta)``, theta wrapped to ``[-pi, pi)``.
+
+    Raises
+    ------
+    ValueError
+        If ``runs`` is not a positive integer or a jitter size is negative or not finite.
+
+    Examples
+    --------
+    >>> w = load_world("open")
+    >>> p = start_jitter(w, 3, seed=0)
+    >>> p.shape, bool(np.all(np.abs(p[:, :2] - w.start[:2]) <= START_JITTER_PX))
+    ((3, 3), True)
+    """
+    if not (isinstance(runs, int) and not isinstance(runs, bool) and runs >= 1):
+        raise ValueError(f"`runs` must be a positive integer, got {runs!r}")
+    for name, value in (("start_px", start_px), ("heading_rad", heading_rad)):
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"`{name}` must be finite and non-negative, got {value!r}")
+    rng = np.random.default_rng(seed)
+    offset = np.column_stack([rng.uniform(-start_px, start_px, size=(runs, 2)),
+                              rng.uniform(-heading_rad, heading_rad, size=runs)])  # fmt: skip
+    poses = world.start + offset
+    poses[:, 2] = wrap_angle(poses[:, 2])
+    return poses
+
+
+#: Worlds with at most this many primitives (segments, boundary included, and circles) share
+#: batches in :func:`run_grid`: padding them to one another's size costs little, while a
+#: world with many (the oval's 196 segments) runs in batches of its own.
+MERGE_PRIMITIVES = 32
+
+
+def _grid_task(pair, cells, config, leader_fails_at, fou) -> list:
+    """Run one batch of :func:`run_grid` cells that share a controller pair and ``fou``.
+
+    Each cell is ``(worlds, index, starts, (sigma, dropout, actuator))``: run ``i`` of the
+    cell uses ``worlds[index[i]]``, starts at ``starts[i]``, has seed ``i`` and the cell's
+    noise levels (``run_noise``: it drives bit for bit as in a batch of its own cell). Several
+    cells in one batch amortise the per-step cost and the long tail of slow runs. Returns one
+    summary table per cell. Module-level so that a process pool can run it.
+    """
+    leader, follower = pair
+    worlds = [c[0][i] for c in cells for i in c[1]]
+    sc = run_scenario(worlds, leader=leader, follower=follower,
+                      seeds=[i for c in cells for i in range(len(c[1]))], config=config,
+                      leader_fails_at=leader_fails_at, fou_scale=fou,
+                      leader_starts=np.concatenate([c[2] for c in cells]),
+                      run_noise=np.concatenate([np.tile(c[3], (len(c[1]), 1)) for c in cells]),
+                      record=False)  # fmt: skip
+    summary = sc.summary()
+    summary["env"] = summary["env"].str.removesuffix("~jitter")
+    tables, at = [], 0
+    for _, index, _, (sigma, dropout, actuator) in cells:
+        s = summary.iloc[at : at + len(index)].reset_index(drop=True)
+        at += len(index)
+        s["run"] = np.arange(len(index))
+        front = {"pair": f"{leader}/{follower}", "sensor_noise": sigma,
+                 "sensor_dropout": dropout, "actuator_noise": actuator, "fou_scale": fou,
+                 "world_index": index}  # fmt: skip
+        for i, (name, value) in enumerate(front.items()):
+            s.insert(i, name, value)
+        tables.append(s)
+    return tables
+
+
+def _pack(cells, cap) -> list:
+    """Split ``cells`` (each with its run count first) into consecutive batches of at most
+    ``cap`` runs (a larger cell alone)."""
+    batches, size = [], cap + 1
+    for cell in cells:
+        if size + cell[0] > cap:
+            batches.append([])
+            size = 0
+        batches[-1].append(cell[1:])
+        size += cell[0]
+    return batches
+
+
+def process_pool(workers=None) -> cf.ProcessPoolExecutor:
+    """Return a process pool for :func:`run_grid`: one process per core, single-threaded BLAS.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Processes; ``os.cpu_count()`` by default.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+        Started with ``spawn`` (safe from a Jupyter kernel or a threaded program); use it as
+        a context manager.
+
+    Raises
+    ------
+    ValueError
+        If ``workers`` is not a positive integer.
+
+    Notes
+    -----
+    The IT2 and type-1 systems multiply by their rule matrices with BLAS; with several
+    worker processes, BLAS's own threads only contend for the same cores (measured here:
+    11 % slower on 2 cores). Its thread count is read from the environment when a process
+    starts, so this sets ``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS`` and
+    ``MKL_NUM_THREADS`` to 1 in this process's environment (unless already set): it changes
+    nothing in this process, whose BLAS has started, only in processes started later.
+    """
+    workers = os.cpu_count() or 1 if workers is None else workers
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        raise ValueError(f"`workers` must be a positive integer, got {workers!r}")
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+
+
 def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor_dropout=(0.0,),
-             actuator_noise=(0.0,), fou_scale=(1.0,), leader_fails_at=None,
-             config=None) -> pd.DataFrame:  # fmt: skip
+             actuator_noise=(0.0,), fou_scale=(1.0,), leader_fails_at=None, config=None,
+             conditions=None, obstacle_px=10.0, start_px=START_JITTER_PX,
+             heading_rad=HEADING_JITTER_RAD, executor=None, batch_runs=1200,
+             progress=False) -> pd.DataFrame:  # fmt: skip
     """Run every cell of a grid of conditions, with paired runs across cells.
 
-    A cell is one world, one controller pair and one value of each noise axis, with ``runs``
-    simulations; the cells of every world with the same pair and noise run as one batch
-    (:func:`formation.experiments.run_scenario`), since a batch's cost is mostly per step.
-    Run ``i`` of every cell of a world has the seed ``i`` and the jittered world
-    ``i % n_worlds``, drawn once per world by :func:`jittered_worlds` with the seed
-    ``[seed, crc32(name)]`` (the same whatever the other worlds of the grid), so that every
-    controller and every noise level, in this grid or another with the same ``seed``, meets
-    the same worlds and seeds.
+    A cell is one world, one controller pair and one value of each noise axis (or one of
+    ``conditions``), with ``runs`` simulations. Cells of one pair and one ``fou_scale`` share
+    batches of up to ``batch_runs`` runs (:func:`formation.experiments.run_scenario` with
+    ``run_noise``), worlds of up to :data:`MERGE_PRIMITIVES` primitives together, others
+    apart; a run's result does not depend on its batch. Run ``i`` of
+    every cell of a world has the seed ``i``, the jittered world ``i % n_worlds`` (obstacles
+    moved, :func:`jittered_worlds`) and its own randomised start pose (:func:`start_jitter`),
+    drawn from the seeds ``[seed, crc32(name)]`` and ``[seed, crc32(name), 1, i]`` (the same
+    whatever the other worlds of the grid), so that every controller and every noise level,
+    in this grid or another with the same ``seed``, meets the same worlds, starts and seeds,
+    and no two runs of a cell repeat one experiment (errata B-1).
 
     Parameters
     ----------
@@ -153,21 +303,42 @@ def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor
         Widths of the IT2 footprints of uncertainty (× the paper's; 0: type-1 sets).
     leader_fails_at : float, optional
         Time of a leader failure ("stop"), s.
+    conditions : sequence of (float, float, float), optional
+        Explicit ``(sensor_noise, sensor_dropout, actuator_noise)`` cells, in place of the
+        product of those three axes (which must then be left at their defaults): e.g. one
+        factor at a time.
     config : SimConfig, optional
-        Other simulation settings; ``SimConfig()`` by default.
+        Other simulation settings (its noise levels give way to the grid's); ``SimConfig()``
+        by default.
+    obstacle_px : float
+        Obstacle jitter: each moves by up to this many px along each axis.
+    start_px, heading_rad : float
+        Start jitter of every run: up to ``start_px`` along each axis, up to ``heading_rad``
+        of heading.
+    executor : concurrent.futures.Executor, optional
+        Where the work runs, one task per world and pair (e.g. a
+        :class:`concurrent.futures.ProcessPoolExecutor`, or
+        ``distributed.Client(...).get_executor()``); in this process when omitted. The
+        table is the same, bit for bit, wherever it ran.
+    batch_runs : int
+        Most runs in one batch (a larger cell runs alone). Larger batches cost less per run
+        in one process, but two processes with large batches contend for the memory caches.
+    progress : bool
+        Show a progress bar (tqdm) on stderr, counting runs.
 
     Returns
     -------
     pandas.DataFrame
         One row per run: :data:`GRID_COLUMNS` (``pair`` is ``"leader/follower"``) followed
         by the columns of :meth:`formation.experiments.Scenario.summary` (``env`` is the
-        world's name without the ``~jitter`` suffix).
+        world's name without the ``~jitter`` suffix); rows by world, then pair, then
+        ``fou_scale``, then condition, then run.
 
     Raises
     ------
     ValueError
-        If ``runs`` or ``n_worlds`` is not a positive integer or a noise axis is empty or
-        negative.
+        If ``runs`` or ``n_worlds`` is not a positive integer, a noise axis is empty or
+        negative, or a jitter size is negative.
 
     Examples
     --------
@@ -178,42 +349,86 @@ def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor
     """
     if not (isinstance(runs, int) and not isinstance(runs, bool) and runs >= 1):
         raise ValueError(f"`runs` must be a positive integer, got {runs!r}")
-    axes = [
-        _values("sensor_noise", sensor_noise),
-        _values("sensor_dropout", sensor_dropout),
-        _values("actuator_noise", actuator_noise),
-        _values("fou_scale", fou_scale),
-    ]
+    fous = _values("fou_scale", fou_scale)
+    if conditions is None:
+        cells = list(itertools.product(_values("sensor_noise", sensor_noise),
+                                       _values("sensor_dropout", sensor_dropout),
+                                       _values("actuator_noise", actuator_noise)))  # fmt: skip
+    elif any(_values(n, v) != (0.0,) for n, v in (("sensor_noise", sensor_noise),
+             ("sensor_dropout", sensor_dropout), ("actuator_noise", actuator_noise))):  # fmt: skip
+        raise ValueError("`conditions` replaces `sensor_noise`, `sensor_dropout` and "
+                         "`actuator_noise`: give either, not both")  # fmt: skip
+    else:
+        cells = [tuple(c) for c in conditions]
+        if not cells or any(len(c) != 3 for c in cells):
+            raise ValueError(f"`conditions` must hold (sensor_noise, sensor_dropout, "
+                             f"actuator_noise) triples, got {conditions!r}")  # fmt: skip
+        for name, values in zip(("sensor_noise", "sensor_dropout", "actuator_noise"),
+                                zip(*cells, strict=True), strict=True):  # fmt: skip
+            _values(f"conditions' {name}", values)
+    if any(c[1] > 1 for c in cells):
+        drops = sorted({c[1] for c in cells})
+        raise ValueError(f"`sensor_dropout` must hold probabilities, got {drops}")
+    conditions = [(*(float(v) for v in c), fou) for fou in fous for c in cells]
     config = SimConfig() if config is None else config
     if not (isinstance(n_worlds, int) and not isinstance(n_worlds, bool) and n_worlds >= 1):
         raise ValueError(f"`n_worlds` must be a positive integer, got {n_worlds!r}")
+    if not (isinstance(batch_runs, int) and not isinstance(batch_runs, bool)
+            and batch_runs >= 1):  # fmt: skip
+        raise ValueError(f"`batch_runs` must be a positive integer, got {batch_runs!r}")
     index = np.arange(runs) % n_worlds
-    cell_worlds, seeds = [], []
-    for env in envs:  # every world of the grid in one batch: a cell is one simulation
-        worlds = jittered_worlds(env, n_worlds=n_worlds, seed=[seed, zlib.crc32(env.encode())])
-        cell_worlds += [worlds[i] for i in index]
-        seeds += range(runs)
-    tables = []
-    for (leader, follower), (noise, dropout, actuator, fou) in itertools.product(
-        pairs, itertools.product(*axes)
-    ):
-        cfg = replace(config, sensor=replace(config.sensor, dropout_prob=dropout))
-        sc = run_scenario(cell_worlds, leader=leader, follower=follower, seeds=seeds,
-                          config=cfg, sensor_noise=noise, actuator_noise=actuator,
-                          leader_fails_at=leader_fails_at, fou_scale=fou,
-                          record=False)  # fmt: skip
-        s = sc.summary()
-        s["env"] = s["env"].str.removesuffix("~jitter")
-        front = {"pair": f"{leader}/{follower}", "sensor_noise": noise,
-                 "sensor_dropout": dropout, "actuator_noise": actuator, "fou_scale": fou,
-                 "world_index": np.tile(index, len(envs))}  # fmt: skip
-        for i, (name, value) in enumerate(front.items()):
-            s.insert(i, name, value)
-        tables.append(s)
-    table = pd.concat(tables, ignore_index=True)
-    order = {env: k for k, env in enumerate(envs)}  # rows by world, then as the cells ran
-    key = table["env"].map(order)
-    return table.iloc[np.argsort(key.to_numpy(), kind="stable")].reset_index(drop=True)
+    per_env, small, large = {}, [], []
+    for env in envs:
+        key = zlib.crc32(env.encode())
+        worlds = jittered_worlds(env, n_worlds=n_worlds, seed=[seed, key],
+                                 obstacle_px=obstacle_px, start_px=0.0,
+                                 heading_rad=0.0)  # fmt: skip
+        starts = np.stack([start_jitter(worlds[i], 1, seed=[seed, key, 1, r],
+                                        start_px=start_px, heading_rad=heading_rad)[0]
+                           for r, i in enumerate(index)])  # fmt: skip
+        per_env[env] = (worlds, index, starts)
+        w = worlds[0]
+        (small if len(w.all_segments) + len(w.circles) <= MERGE_PRIMITIVES else large).append(env)
+    groups = ([small] if small else []) + [[env] for env in large]
+    tasks, keys, cost = [], [], []  # keys: each cell's place (world, pair, fou, condition)
+    for p, pair in enumerate(pairs):
+        for fou in fous:
+            for group in groups:
+                todo = [(runs, *per_env[env], c, (envs.index(env), p, fous.index(fou), k))
+                        for env in group for k, c in enumerate(cells)]  # fmt: skip
+                for batch in _pack(todo, batch_runs):
+                    tasks.append((tuple(pair), [b[:4] for b in batch], config,
+                                  leader_fails_at, fou))  # fmt: skip
+                    keys.append([b[4] for b in batch])
+                    cost.append(len(batch) * runs * (1 if group is small else 5))
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(pairs) * len(fous) * len(envs) * len(cells) * runs, unit="run",
+                   desc="run_grid")  # fmt: skip
+    results = [None] * len(tasks)
+    try:
+        if executor is None:
+            for k, task in enumerate(tasks):
+                results[k] = _grid_task(*task)
+                if bar is not None:
+                    bar.update(len(task[1]) * runs)
+        else:  # the largest batches first, so that no worker is left with one at the end
+            order = sorted(range(len(tasks)), key=lambda k: -cost[k])  # a rough guess
+            futures = {executor.submit(_grid_task, *tasks[k]): k for k in order}
+            for future in cf.as_completed(futures):
+                k = futures[future]
+                results[k] = future.result()
+                if bar is not None:
+                    bar.update(len(tasks[k][1]) * runs)
+    finally:
+        if bar is not None:
+            bar.close()
+    cells_out = sorted(zip((k for ks in keys for k in ks),
+                           (t for r in results for t in r), strict=True),
+                       key=lambda kv: kv[0])  # fmt: skip
+    return pd.concat([t for _, t in cells_out], ignore_index=True)
 
 
 def mcnemar_exact(b, c):

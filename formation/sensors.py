@@ -326,7 +326,8 @@ def draw_sensor_noise(rng: np.random.Generator, shape, *, sensor: SensorModel):
     return gauss, uniform
 
 
-def corrupt_ranges(ranges, gauss=None, uniform=None, *, sensor: SensorModel):
+def corrupt_ranges(ranges, gauss=None, uniform=None, *, sensor: SensorModel, noise_sigma=None,
+                   dropout_prob=None):  # fmt: skip
     """Apply bias, noise and dropout to noise-free readings.
 
     Parameters
@@ -339,6 +340,10 @@ def corrupt_ranges(ranges, gauss=None, uniform=None, *, sensor: SensorModel):
         Uniform [0, 1) draws, same shape; needed when ``sensor.dropout_prob > 0``.
     sensor : SensorModel
         The error model.
+    noise_sigma, dropout_prob : array_like, optional
+        Levels that replace the model's ``noise_sigma`` and ``dropout_prob``, broadcast
+        against ``ranges`` (e.g. one per run, shape (R, 1, 1)); the arithmetic is the same, so
+        a reading is corrupted bit for bit as by a model holding its level.
 
     Returns
     -------
@@ -368,25 +373,27 @@ def corrupt_ranges(ranges, gauss=None, uniform=None, *, sensor: SensorModel):
     ([102.0, 300.0], [True, False])
     """
     ranges = np.asarray(ranges, dtype=float)
+    sigma = sensor.noise_sigma if noise_sigma is None else np.asarray(noise_sigma, dtype=float)
+    drop = sensor.dropout_prob if dropout_prob is None else np.asarray(dropout_prob, dtype=float)
     echo = ranges < sensor.max_range
     out = ranges.copy()
-    if sensor.bias != 0 or sensor.noise_sigma > 0:
+    if sensor.bias != 0 or np.any(sigma > 0):
         noisy = ranges + sensor.bias
-        if sensor.noise_sigma > 0:
+        if np.any(sigma > 0):
             if gauss is None or np.shape(gauss) != ranges.shape:
                 raise ValueError(
                     f"`gauss` must have the readings' shape {ranges.shape}, "
                     f"got {None if gauss is None else np.shape(gauss)}"
                 )
-            noisy += sensor.noise_sigma * np.asarray(gauss, dtype=float)
+            noisy += sigma * np.asarray(gauss, dtype=float)
         out = np.where(echo, np.clip(noisy, 0.0, sensor.max_range), sensor.max_range)
     valid = np.ones(ranges.shape, dtype=bool)
-    if sensor.dropout_prob > 0:
+    if np.any(drop > 0):
         if uniform is None or np.shape(uniform) != ranges.shape:
             raise ValueError(
                 f"`uniform` must have the readings' shape {ranges.shape}, "
                 f"got {None if uniform is None else np.shape(uniform)}"
             )
-        valid = ~(np.asarray(uniform) < sensor.dropout_prob)
+        valid = ~(np.asarray(uniform) < drop)
         out = np.where(valid, out, sensor.max_range)
     return out, valid

@@ -680,15 +680,19 @@ class _Table:
         gx, gy = np.meshgrid(np.arange(self.nx) * h, np.arange(self.ny) * h)
         gx = np.minimum(gx, w0.width).reshape(1, -1)
         gy = np.minimum(gy, w0.height).reshape(1, -1)
-        tables = []
-        for w in worlds:
+
+        def table(w):  # a world's own: kept on the (immutable) World, set up once per world
             g = _compile([w])
             parts = [
                 _distance(g, gx[:, i : i + 4096], gy[:, i : i + 4096])
                 for i in range(0, gx.shape[1], 4096)
             ]
-            tables.append(np.concatenate(parts, axis=1).reshape(self.ny, self.nx))
-        self.values = np.stack(tables).reshape(-1)
+            values = np.concatenate(parts, axis=1).reshape(self.ny, self.nx)
+            values.setflags(write=False)
+            return values
+
+        key = ("sim-distance-table", h, float(w0.width), float(w0.height))
+        self.values = np.stack([w.derived(key, table) for w in worlds]).reshape(-1)
         self.error = h / math.sqrt(2.0)
 
     def lookup(self, tables, x, y):
@@ -797,6 +801,7 @@ def simulate(
     formation=1,
     supervisor=None,
     start_poses=None,
+    run_noise=None,
     record=True,
 ) -> SimResult:
     """Run R independent simulations of a leader-follower formation as one batch.
@@ -829,6 +834,12 @@ def simulate(
     start_poses : (R, N, 3) or (N, 3) array_like, optional
         Start poses; by default the world's start for robot 0 and the formation's desired
         spots for the others.
+    run_noise : (R, 3) array_like, optional
+        Each run's own noise levels ``(sensor noise sigma in px, dropout probability,
+        actuator noise)``, in place of ``config.sensor.noise_sigma``,
+        ``config.sensor.dropout_prob`` and ``config.actuator_noise``, so that the cells of a
+        noise grid can share one batch. A run's trajectory is the same, bit for bit, as in a
+        batch whose config holds its levels.
     record : bool
         Keep the trajectories (needed by :meth:`SimResult.records`); the summary is always
         computed.
@@ -905,8 +916,25 @@ def simulate(
             continue
         if not (callable(ctrl) and hasattr(ctrl, "init_state")):
             raise TypeError(f"`{name}` must be an object with init_state and __call__")
+    run_noise = _checked_run_noise(run_noise, config, n_runs)
     return _Simulation(worlds, leader, follower, seeds, config, formation, supervisor,
-                       start_poses, record).run_all()  # fmt: skip
+                       start_poses, run_noise, record).run_all()  # fmt: skip
+
+
+def _checked_run_noise(run_noise, config, n_runs) -> np.ndarray:
+    """The (R, 3) per-run noise levels: ``run_noise`` checked, or the config's for every run."""
+    if run_noise is None:
+        levels = (config.sensor.noise_sigma, config.sensor.dropout_prob, config.actuator_noise)
+        return np.tile(np.array(levels, dtype=float), (n_runs, 1))
+    a = np.asarray(run_noise, dtype=float)
+    ok = a.shape == (n_runs, 3) and bool(np.all(np.isfinite(a)) and np.all(a >= 0))
+    if not ok or (a.shape == (n_runs, 3) and np.any(a[:, 1] > 1)):
+        raise ValueError(
+            f"`run_noise` must be ({n_runs}, 3): finite non-negative sensor noise, dropout "
+            f"probability (at most 1) and actuator noise per run, got shape {a.shape}"
+            + (f" with values in [{a.min():g}, {a.max():g}]" if a.size else "")
+        )
+    return a
 
 
 class _Simulation:
@@ -918,7 +946,7 @@ class _Simulation:
     """
 
     def __init__(self, worlds, leader, follower, seeds, config, formation, supervisor,
-                 start_poses, record):  # fmt: skip
+                 start_poses, run_noise, record):  # fmt: skip
         self.cfg, self.leader, self.follower = config, leader, follower
         self.supervisor, self.record = supervisor, record
         self.worlds, self.seeds = worlds, seeds
@@ -956,13 +984,18 @@ class _Simulation:
         self.run = np.arange(r)
 
         c = config.noise_chunk
-        noisy = config.sensor.noise_sigma > 0 or config.sensor.dropout_prob > 0
-        if noisy or config.actuator_noise > 0:  # generators only when something draws
+        # Per-run noise levels (the config's unless run_noise gave each run its own); the
+        # buffers and generators exist only when some run draws from them.
+        self.sigma_run, self.drop_run, self.act_run = (run_noise[:, i].copy() for i in range(3))
+        has_sigma, has_drop = bool(np.any(self.sigma_run > 0)), bool(np.any(self.drop_run > 0))
+        has_act = bool(np.any(self.act_run > 0))
+        if has_sigma or has_drop or has_act:  # generators only when something draws
             streams = [np.random.SeedSequence(s).spawn(3) for s in seeds]
             self.rng = [[np.random.default_rng(q) for q in qs] for qs in streams]
-        self.buf_gauss = np.zeros((r, c, n, self.K)) if config.sensor.noise_sigma > 0 else None
-        self.buf_unif = np.zeros((r, c, n, self.K)) if config.sensor.dropout_prob > 0 else None
-        self.buf_act = np.zeros((r, c, n, 2)) if config.actuator_noise > 0 else None
+        self.buf_gauss = np.zeros((r, c, n, self.K)) if has_sigma else None
+        self.buf_unif = np.zeros((r, c, n, self.K)) if has_drop else None
+        self.buf_act = np.zeros((r, c, n, 2)) if has_act else None
+        self.sensor_noisy = config.sensor.bias != 0 or has_sigma or has_drop
 
         # Live accumulators.
         self.path = np.zeros((r, n))
@@ -1068,12 +1101,15 @@ class _Simulation:
             pose, present, cs = self.pose[sel], self.present[sel], None
         true = _ranges(geom, pose[..., :2], pose[..., 2], present, sensor=cfg.sensor,
                        radius=cfg.robot_radius, cos_sin=cs)  # fmt: skip
-        if cfg.sensor.noisy:
+        if self.sensor_noisy:
             j = k % cfg.noise_chunk
             pick = (lambda b: b[:, j]) if sel is None else (lambda b: b[sel, j])
             gauss = None if self.buf_gauss is None else pick(self.buf_gauss)
             uniform = None if self.buf_unif is None else pick(self.buf_unif)
-            ranges, valid = corrupt_ranges(true, gauss, uniform, sensor=cfg.sensor)
+            sigma, drop = (a if sel is None else a[sel] for a in (self.sigma_run, self.drop_run))
+            ranges, valid = corrupt_ranges(true, gauss, uniform, sensor=cfg.sensor,
+                                           noise_sigma=sigma[:, None, None],
+                                           dropout_prob=drop[:, None, None])  # fmt: skip
         else:
             ranges, valid = true, np.ones(true.shape, dtype=bool)
         if not present.all():
@@ -1392,7 +1428,7 @@ class _Simulation:
              "b", "target", "target_r", "path", "min_clear", "min_gap", "ferr_sum", "ferr_n",
              "nonfinite", "ranges", "valid", "cmd", "d_table", "buf_gauss", "buf_unif",
              "buf_act", "cos_phi", "sin_phi", "pair_gap", "w_max", "w_tv", "w_sq",
-             "w_n")  # fmt: skip
+             "w_n", "sigma_run", "drop_run", "act_run")  # fmt: skip
 
     def _scatter(self, names):
         """Write live arrays into their full-batch copies (for the records)."""
@@ -1485,8 +1521,9 @@ class _Simulation:
             w = np.clip(np.clip(w_cmd, -cfg.omega_max, cfg.omega_max), w_prev - dw, w_prev + dw)
             if self.buf_act is not None:
                 z = self.buf_act[:, k % cfg.noise_chunk]
-                v = v * (1.0 + cfg.actuator_noise * z[..., 0])
-                w = w * (1.0 + cfg.actuator_noise * z[..., 1])
+                a = self.act_run[:, None]
+                v = v * (1.0 + a * z[..., 0])
+                w = w * (1.0 + a * z[..., 1])
             if self.faults:
                 v, w = self._fault_actuators(t, v, w)
             alive = obs.alive

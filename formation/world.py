@@ -230,6 +230,41 @@ class World:
         """Boundary walls, interior walls and polygon edges, shape (S + 4, 2, 2)."""
         return np.concatenate([self.boundary_segments, self.interior_segments], axis=0)
 
+    def derived(self, key, compute):
+        """Return ``compute(self)``, computed once per ``key`` for this world.
+
+        A World is immutable (its arrays are read-only), so anything computed from it alone
+        stays valid for its lifetime; the simulator keeps its per-world set-up here (the
+        distance tables of :func:`formation.sim.simulate`), so that a world reused by many
+        batches, as the jittered copies of a robustness grid are, is set up once. The values
+        live on the instance (and travel with it when pickled), never in module state.
+
+        Parameters
+        ----------
+        key : hashable
+            Names the value, including every parameter of ``compute`` other than the world.
+        compute : callable
+            ``compute(world)``: must depend on the world's fields only.
+
+        Returns
+        -------
+        object
+            The value (the same object on every call with the same key).
+
+        Examples
+        --------
+        >>> w = World(name="box", description="", width=100.0, height=80.0, px_per_cm=1.8,
+        ...           start=[20.0, 40.0, 0.0], target=[80.0, 40.0], target_radius=5.0)
+        >>> w.derived("area", lambda w: w.width * w.height)
+        8000.0
+        >>> w.derived("area", lambda w: 0.0)  # computed once: the first value stays
+        8000.0
+        """
+        memo = self.__dict__.setdefault("_derived", {})
+        if key not in memo:
+            memo[key] = compute(self)
+        return memo[key]
+
 
 def environments_dir() -> Path:
     """Return the folder holding the paper's environment files (``data/environments``).

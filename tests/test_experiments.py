@@ -333,3 +333,30 @@ def test_run_events_rejects_bad_runs(run):
 def test_run_scenario_refuses_bad_values(kwargs, name):
     with pytest.raises(ValueError, match=name):
         run_scenario("open", leader="it2", follower="it2", **kwargs)
+
+
+def test_run_scenario_leader_starts_default_is_the_world_start():
+    w = load_world("open")
+    cfg = SimConfig(t_max=3.0)
+    default = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1], config=cfg)
+    given = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1], config=cfg,
+                         leader_starts=[w.start, w.start])  # fmt: skip
+    np.testing.assert_array_equal(default.result.poses, given.result.poses)
+    moved = w.start + np.array([0.0, 10.0, 0.1])
+    other = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1], config=cfg,
+                         leader_starts=[w.start, moved])  # fmt: skip
+    poses = other.result.poses  # (T + 1, R, N, 3)
+    np.testing.assert_array_equal(poses[:, 0], default.result.poses[:, 0])
+    np.testing.assert_allclose(poses[0, 1, 0], moved)  # run 1's leader, first sample
+    np.testing.assert_allclose(poses[0, 1, 1, 2], moved[2])  # its follower: the same heading
+    assert not np.allclose(poses[0, 1, 1], default.result.poses[0, 1, 1])
+
+
+@pytest.mark.parametrize(
+    "starts",
+    [[[100.0, 300.0, 0.0]], [[100.0, np.nan, 0.0]] * 2, [[100.0, 300.0]] * 2],
+    ids=["one", "nan", "two-columns"],
+)
+def test_run_scenario_rejects_bad_leader_starts(starts):
+    with pytest.raises(ValueError, match="`leader_starts`"):
+        run_scenario("open", leader="it2", follower="it2", seeds=[0, 1], leader_starts=starts)

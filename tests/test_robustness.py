@@ -18,8 +18,10 @@ from formation.robustness import (
     mcnemar_exact,
     newcombe_interval,
     run_grid,
+    start_jitter,
 )
 from formation.sim import SimConfig
+from formation.world import load_world
 
 
 def _exact_two_sided(b, c):
@@ -174,6 +176,103 @@ def test_run_grid_same_pair_twice_gives_identical_paired_runs():
     first, second = t.iloc[:3].reset_index(drop=True), t.iloc[3:].reset_index(drop=True)
     pd.testing.assert_frame_equal(first, second)
     assert t["world_index"].tolist() == [0, 1, 0] * 2
+
+
+def test_start_jitter_bounds_and_seed():
+    w = load_world("open")
+    a = start_jitter(w, 200, seed=[3, 1], start_px=4.0, heading_rad=0.1)
+    b = start_jitter(w, 200, seed=[3, 1], start_px=4.0, heading_rad=0.1)
+    np.testing.assert_array_equal(a, b)
+    assert np.all(np.abs(a[:, :2] - w.start[:2]) <= 4.0)
+    assert np.all(np.abs(a[:, 2] - w.start[2]) <= 0.1 + 1e-12)
+    assert len(np.unique(a[:, 0])) == 200  # every run its own start
+    assert not np.array_equal(a, start_jitter(w, 200, seed=[3, 2], start_px=4.0))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"), [({"runs": 0}, "`runs`"), ({"runs": 2, "start_px": -1.0}, "`start_px`")]
+)
+def test_start_jitter_rejects_bad_input(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        start_jitter(load_world("open"), seed=0, **kwargs)
+
+
+def test_run_grid_runs_of_one_world_start_apart_without_noise():
+    # errata B-1: runs sharing a jittered world must not repeat one experiment
+    t = run_grid(["open"], [("it2", "it2")], runs=4, n_worlds=1, config=SimConfig(t_max=3.0))
+    assert t["world_index"].tolist() == [0, 0, 0, 0]
+    assert t["path_length_px"].nunique() == 4
+
+
+def test_run_grid_starts_do_not_depend_on_runs_or_other_worlds():
+    cfg = SimConfig(t_max=3.0)
+    small = run_grid(["open"], [("it2", "it2")], runs=2, n_worlds=2, config=cfg)
+    big = run_grid(["circle", "open"], [("it2", "it2")], runs=3, n_worlds=2, config=cfg)
+    big = big[big["env"] == "open"].iloc[:2].reset_index(drop=True)
+    pd.testing.assert_frame_equal(small, big)
+
+
+def test_run_grid_on_a_process_pool_equals_in_process():
+    from concurrent.futures import ProcessPoolExecutor
+
+    kwargs = {"runs": 3, "n_worlds": 2, "sensor_noise": [0.0, 5.0],
+              "config": SimConfig(t_max=4.0)}  # fmt: skip
+    pairs = [("it2", "it2"), ("pid", "desai")]
+    here = run_grid(["open", "six-obstacles"], pairs, **kwargs)
+    with ProcessPoolExecutor(2) as pool:
+        there = run_grid(["open", "six-obstacles"], pairs, executor=pool, **kwargs)
+    pd.testing.assert_frame_equal(here, there)
+    assert here["pair"].tolist()[:6] == ["it2/it2"] * 6  # world, then pair, then condition
+    assert here["env"].tolist()[:12] == ["open"] * 12
+
+
+def test_run_grid_merged_cells_equal_cells_run_alone():
+    # run_grid runs a pair's noise conditions as one batch: each cell must equal its own grid
+    cfg = SimConfig(t_max=8.0)
+    kw = {"runs": 3, "n_worlds": 2, "config": cfg}
+    both = run_grid(["six-obstacles"], [("it2", "it2")], sensor_noise=[0.0, 10.0],
+                    sensor_dropout=[0.0, 0.3], **kw)  # fmt: skip
+    for (noise, drop), cell in both.groupby(["sensor_noise", "sensor_dropout"], sort=False):
+        alone = run_grid(["six-obstacles"], [("it2", "it2")], sensor_noise=[noise],
+                         sensor_dropout=[drop], **kw)  # fmt: skip
+        pd.testing.assert_frame_equal(cell.reset_index(drop=True), alone)
+    assert both["sensor_dropout"].tolist() == ([0.0] * 3 + [0.3] * 3) * 2
+
+
+def test_run_grid_worlds_sharing_batches_equal_worlds_alone():
+    # small worlds share batches (MERGE_PRIMITIVES), in chunks of batch_runs: no run may care
+    kw = {"runs": 3, "n_worlds": 2, "sensor_noise": [0.0, 8.0], "config": SimConfig(t_max=6.0)}
+    envs = ["open", "six-obstacles", "circle"]
+    together = run_grid(envs, [("it2", "it2")], batch_runs=4, **kw)
+    alone = pd.concat([run_grid([e], [("it2", "it2")], batch_runs=1, **kw) for e in envs],
+                      ignore_index=True)  # fmt: skip
+    pd.testing.assert_frame_equal(together, alone)
+
+
+def test_run_grid_conditions_one_factor_at_a_time():
+    cfg = SimConfig(t_max=4.0)
+    t = run_grid(["open"], [("it2", "it2")], runs=2, n_worlds=1, config=cfg,
+                 conditions=[(0.0, 0.2, 0.0), (0.0, 0.0, 0.1)])  # fmt: skip
+    cells = t[["sensor_noise", "sensor_dropout", "actuator_noise"]].drop_duplicates()
+    assert cells.values.tolist() == [[0.0, 0.2, 0.0], [0.0, 0.0, 0.1]]
+    alone = run_grid(["open"], [("it2", "it2")], runs=2, n_worlds=1, config=cfg,
+                     actuator_noise=[0.1])  # fmt: skip
+    pd.testing.assert_frame_equal(t.iloc[2:].reset_index(drop=True), alone)
+
+
+@pytest.mark.parametrize(("kwargs", "name"), [
+    ({"conditions": [(0.0, 0.1)]}, "`conditions`"),
+    ({"conditions": [(0.0, 0.1, 0.0)], "sensor_noise": [5.0]}, "give either"),
+    ({"conditions": [(-1.0, 0.1, 0.0)]}, "sensor_noise"),
+])  # fmt: skip
+def test_run_grid_rejects_bad_conditions(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        run_grid(["open"], [("it2", "it2")], runs=1, n_worlds=1, **kwargs)
+
+
+def test_run_grid_rejects_dropout_above_one():
+    with pytest.raises(ValueError, match="`sensor_dropout`"):
+        run_grid(["open"], [("it2", "it2")], runs=1, n_worlds=1, sensor_dropout=[1.5])
 
 
 def test_run_grid_rejects_negative_noise():

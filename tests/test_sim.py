@@ -531,3 +531,53 @@ def test_simulate_rejects_failing_robots_outside_the_formation():
     with pytest.raises(ValueError, match="`failing_robots`"):
         simulate(load_world("open"), leader=ConstantController(), follower=ConstantController(),
                  seeds=[0], config=SimConfig(failing_robots=(2,)))  # fmt: skip
+
+
+def test_world_set_up_is_cached_on_the_world_and_changes_nothing():
+    # the distance table is kept on the (immutable) World: a second batch on the same world
+    # reuses it, and a fresh copy of the world (no table yet) gives the same runs bit for bit
+    from formation.experiments import run_scenario
+
+    w = load_world("six-obstacles")
+    cfg = SimConfig(t_max=10.0, sensor=SensorModel(noise_sigma=5.0))
+    first = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1], config=cfg)
+    tables = dict(w.__dict__["_derived"])
+    assert len(tables) == 1
+    again = run_scenario(w, leader="it2", follower="it2", seeds=[0, 1], config=cfg)
+    assert all(w.__dict__["_derived"][k] is v for k, v in tables.items())
+    fresh = run_scenario(load_world("six-obstacles"), leader="it2", follower="it2",
+                         seeds=[0, 1], config=cfg)  # fmt: skip
+    for other in (again, fresh):
+        np.testing.assert_array_equal(first.result.poses, other.result.poses)
+        pd.testing.assert_frame_equal(first.summary(), other.summary())
+
+
+def test_run_noise_batch_equals_one_batch_per_level_bit_for_bit():
+    # the cells of a noise grid share one batch (run_noise): each run must drive exactly as in
+    # a batch whose config holds its levels, the noiseless one included
+    from formation.controllers import make_controllers
+
+    w = load_world("six-obstacles")
+    levels = [(0.0, 0.0, 0.0), (15.0, 0.0, 0.0), (0.0, 0.2, 0.0), (5.0, 0.1, 0.2)]
+    c = make_controllers("it2", "it2", b=w.formation.b)
+    kw = {"leader": c.leader, "follower": c.follower, "supervisor": c.supervisor}
+    base = SimConfig(t_max=12.0)
+    merged = simulate([w] * 8, seeds=[0, 1] * 4, config=base,
+                      run_noise=np.repeat(levels, 2, axis=0), **kw)  # fmt: skip
+    for i, (sigma, drop, act) in enumerate(levels):
+        cfg = SimConfig(t_max=12.0, actuator_noise=act,
+                        sensor=SensorModel(noise_sigma=sigma, dropout_prob=drop))  # fmt: skip
+        alone = simulate(w, seeds=[0, 1], config=cfg, **kw)
+        assert_array_equal(merged.poses[:, 2 * i : 2 * i + 2], alone.poses)
+        got = merged.summary().iloc[2 * i : 2 * i + 2].drop(columns="run").reset_index(drop=True)
+        pd.testing.assert_frame_equal(got, alone.summary().drop(columns="run"))
+    assert not np.array_equal(merged.poses[:, 0], merged.poses[:, 2])  # the levels matter
+
+
+@pytest.mark.parametrize("noise", [[[0.0, 0.0, 0.0]], [[-1.0, 0.0, 0.0]] * 2,
+                                   [[0.0, 1.5, 0.0]] * 2, [[np.nan, 0.0, 0.0]] * 2],
+                         ids=["one-row", "negative", "dropout-above-1", "nan"])  # fmt: skip
+def test_run_noise_rejects_bad_levels(noise):
+    with pytest.raises(ValueError, match="`run_noise`"):
+        simulate(load_world("open"), leader=ConstantController(5.0, 0.0),
+                 follower=ConstantController(5.0, 0.0), seeds=[0, 1], run_noise=noise)  # fmt: skip
