@@ -40,7 +40,7 @@ from scipy import stats
 from formation.experiments import run_scenario
 from formation.kinematics import wrap_angle
 from formation.metrics import success_rate, wilson_interval
-from formation.sim import SimConfig
+from formation.sim import SimConfig, set_up_worlds
 from formation.world import World, jitter_world, load_world
 
 __all__ = [
@@ -386,6 +386,8 @@ def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor
         starts = np.stack([start_jitter(worlds[i], 1, seed=[seed, key, 1, r],
                                         start_px=start_px, heading_rad=heading_rad)[0]
                            for r, i in enumerate(index)])  # fmt: skip
+        if executor is not None:  # the workers receive the worlds with their set-up
+            set_up_worlds(worlds)
         per_env[env] = (worlds, index, starts)
         w = worlds[0]
         (small if len(w.all_segments) + len(w.circles) <= MERGE_PRIMITIVES else large).append(env)

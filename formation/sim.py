@@ -56,6 +56,7 @@ __all__ = [
     "Role",
     "SimConfig",
     "SimResult",
+    "set_up_worlds",
     "simulate",
 ]
 
@@ -649,7 +650,28 @@ class SimResult:
 
 
 def _distance(g: _Geometry, px, py):
-    """Unsigned distance (m, R) from points inside the area to the nearest geometry."""
+    """Unsigned distance (m, R) from points inside the area to the nearest geometry.
+
+    Points of shape (1, M) with the geometry's primitives (P, 1, W), W 1 or M (the
+    simulator's calls), go to the compiled :func:`formation._sense_kernel.distance`, bit for
+    bit :func:`_distance_numpy`; any other shape to :func:`_distance_numpy`.
+    """
+    px, py = np.asarray(px, dtype=float), np.asarray(py, dtype=float)
+    if not (px.ndim == 2 and px.shape[0] == 1 and g.ax.ndim == 3 and g.ax.shape[1] == 1
+            and g.xmin.shape[-1] in (1, px.shape[1])):  # fmt: skip
+        return _distance_numpy(g, px, py)
+    from formation._sense_kernel import distance  # numba: imported on first use only
+
+    flat = lambda a: np.ascontiguousarray(a[:, 0, :])  # noqa: E731  (P, 1, W) -> (P, W)
+    out = np.empty(px.shape[1])
+    distance(np.ascontiguousarray(px[0]), np.ascontiguousarray(py[0]),
+             *(np.ascontiguousarray(b.reshape(-1)) for b in (g.xmin, g.xmax, g.ymin, g.ymax)),
+             *(flat(a) for a in (g.ax, g.ay, g.ex, g.ey, g.cx, g.cy, g.cr)), out)  # fmt: skip
+    return out[None]
+
+
+def _distance_numpy(g: _Geometry, px, py):
+    """:func:`_distance` in numpy: the reference the compiled kernel is tested against."""
     d = np.minimum(np.minimum(px - g.xmin, g.xmax - px), np.minimum(py - g.ymin, g.ymax - py))
     if g.cx.shape[0]:
         dc = np.abs(np.hypot(g.cx - px, g.cy - py) - g.cr).min(axis=0)
@@ -709,6 +731,33 @@ class _Table:
         if tables is not None:
             base += (tables * (self.ny * self.nx))[:, None]
         return np.take(self.values, base)
+
+
+def set_up_worlds(worlds) -> None:
+    """Compute each world's simulation set-up now and keep it on the world.
+
+    :func:`simulate` builds a table of distances for every distinct world it meets (0.3 s for
+    the oval world's 196 segments) and keeps it on the (immutable) World
+    (:meth:`formation.world.World.derived`), so later batches reuse it. Worlds sent to other
+    processes carry what they hold when pickled: calling this first makes a pool's workers
+    reuse one set-up instead of each building its own.
+
+    Parameters
+    ----------
+    worlds : sequence of World
+        Worlds of the same size.
+
+    Examples
+    --------
+    >>> from formation.world import load_world
+    >>> w = load_world("open")
+    >>> set_up_worlds([w])
+    >>> len(w.__dict__["_derived"])
+    1
+    """
+    worlds = list(worlds)
+    if worlds:
+        _Table(worlds)
 
 
 def _pair_toi(xi, yi, mxi, myi, xj, yj, mxj, myj, radius):
@@ -870,7 +919,7 @@ def simulate(
     Robots spawned overlapping are rejected with a ValueError.
 
     *Broad phase.* A table of exact distances to the geometry every 2 px (one per distinct
-    world, built at set-up) bounds each robot's clearance: the value at the nearest node is
+    world, built at its first batch and kept on the World, see :func:`set_up_worlds`) bounds each robot's clearance: the value at the nearest node is
     within 2 / sqrt(2) = 1.42 px of the true one. Only robots whose bound allows a contact this
     step are cast, and the clearance is recomputed exactly below 20 px. The table decides only
     what to compute, never a result, except for ``min_clearance_px`` above 20 px, which is the
@@ -879,7 +928,8 @@ def simulate(
     *Sensing* searches segments and circles in float32 (coordinates relative to the area's
     centre), the boundary in float64: readings are within about 1e-4 px of the exact caster
     :func:`formation.world.ray_cast`, more only for rays grazing geometry (see
-    ``formation.world._cast``). The table costs about 25 ms per distinct world at set-up.
+    ``formation.world._cast``). The table costs from 1 ms (the open world) to 0.2 s (the
+    oval world's 196 segments) per distinct world, once.
 
     *Randomness.* Run ``r`` spawns three generators from ``SeedSequence(seeds[r])``: sensor
     noise, dropout and actuator noise, each drawn in chunks of ``noise_chunk`` steps. So a run

@@ -154,3 +154,29 @@ def test_simulate_masked_controllers_equal_the_full_calls(env, leader, follower,
     assert fast.events.equals(slow.events)
     assert fast.summary().equals(slow.summary())
     assert fast.steps.min() > 10  # the runs did something
+
+
+@pytest.mark.parametrize("name", ["oval", "six-obstacles", "complex", "open", "square"])
+@pytest.mark.parametrize("inflate", [0.0, 10.0])
+def test_distance_kernel_equals_numpy_bit_for_bit(name, inflate):
+    # the exact clearance and the per-world distance table go through a compiled kernel: it
+    # must give the numpy expression's bits, for one shared world and for one world per point
+    from formation.sim import _distance, _distance_numpy
+    from formation.world import _compile, jitter_world
+
+    rng = np.random.default_rng(len(name))
+    base = load_world(name)
+    w, h = base.size
+    px = rng.uniform(0.0, w, size=(1, 500))
+    py = rng.uniform(0.0, h, size=(1, 500))
+    vertices = base.all_segments.reshape(-1, 2)  # points on vertices and edges, too
+    px[0, :50], py[0, :50] = vertices[rng.integers(0, len(vertices), 50)].T
+    shared = _compile([base], inflate=inflate)
+    fast = _distance(shared, px, py)
+    assert fast.shape == (1, 500)
+    np.testing.assert_array_equal(fast, _distance_numpy(shared, px, py))
+    worlds = [jitter_world(base, rng) for _ in range(5)] + [load_world("complex")]  # padding
+    per_point = _compile([worlds[i] for i in rng.integers(0, len(worlds), 500)], inflate=inflate)
+    np.testing.assert_array_equal(_distance(per_point, px, py),
+                                  _distance_numpy(per_point, px, py))  # fmt: skip
+    assert np.all(np.isfinite(fast))
