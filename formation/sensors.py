@@ -335,9 +335,11 @@ def corrupt_ranges(ranges, gauss=None, uniform=None, *, sensor: SensorModel, noi
     ranges : array_like
         Noise-free readings in ``[0, max_range]``, px.
     gauss : array_like, optional
-        Standard normal draws, same shape; needed when ``sensor.noise_sigma > 0``.
+        Standard normal draws, same shape; needed when a noise level (``noise_sigma``, or
+        the model's) is above 0.
     uniform : array_like, optional
-        Uniform [0, 1) draws, same shape; needed when ``sensor.dropout_prob > 0``.
+        Uniform [0, 1) draws, same shape; needed when a dropout probability
+        (``dropout_prob``, or the model's) is above 0.
     sensor : SensorModel
         The error model.
     noise_sigma, dropout_prob : array_like, optional
@@ -375,11 +377,12 @@ def corrupt_ranges(ranges, gauss=None, uniform=None, *, sensor: SensorModel, noi
     ranges = np.asarray(ranges, dtype=float)
     sigma = sensor.noise_sigma if noise_sigma is None else np.asarray(noise_sigma, dtype=float)
     drop = sensor.dropout_prob if dropout_prob is None else np.asarray(dropout_prob, dtype=float)
+    has_noise = bool(np.any(sigma > 0))
     echo = ranges < sensor.max_range
     out = ranges.copy()
-    if sensor.bias != 0 or np.any(sigma > 0):
+    if sensor.bias != 0 or has_noise:
         noisy = ranges + sensor.bias
-        if np.any(sigma > 0):
+        if has_noise:
             if gauss is None or np.shape(gauss) != ranges.shape:
                 raise ValueError(
                     f"`gauss` must have the readings' shape {ranges.shape}, "

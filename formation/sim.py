@@ -977,8 +977,9 @@ def _checked_run_noise(run_noise, config, n_runs) -> np.ndarray:
         levels = (config.sensor.noise_sigma, config.sensor.dropout_prob, config.actuator_noise)
         return np.tile(np.array(levels, dtype=float), (n_runs, 1))
     a = np.asarray(run_noise, dtype=float)
-    ok = a.shape == (n_runs, 3) and bool(np.all(np.isfinite(a)) and np.all(a >= 0))
-    if not ok or (a.shape == (n_runs, 3) and np.any(a[:, 1] > 1)):
+    ok = a.shape == (n_runs, 3) and bool(np.all(np.isfinite(a)) and np.all(a >= 0)
+                                         and np.all(a[:, 1] <= 1))  # fmt: skip
+    if not ok:
         raise ValueError(
             f"`run_noise` must be ({n_runs}, 3): finite non-negative sensor noise, dropout "
             f"probability (at most 1) and actuator noise per run, got shape {a.shape}"
