@@ -759,7 +759,8 @@ def check_smoother(table, *, it2="it2/it2", pid="pid/pid", column="omega_rate_rm
                    ci=(math.nan, math.nan), n=int(keep.sum()), outcome=outcome)  # fmt: skip
 
 
-def check_completes_after_failure(table, *, pair, majority=0.5, confidence=0.95) -> dict:
+def check_completes_after_failure(table, *, pair, env=None, majority=0.5,
+                                  confidence=0.95) -> dict:  # fmt: skip
     """Test "the follower completes the task after the leader fails" for one pair.
 
     Parameters
@@ -768,6 +769,9 @@ def check_completes_after_failure(table, *, pair, majority=0.5, confidence=0.95)
         A :func:`run_grid` table run with ``leader_fails_at``.
     pair : str
         The pair, ``"leader/follower"``.
+    env : str, optional
+        Test the runs of this world only (the claim's verdict world by world); by default
+        every run of the table counts, which pools worlds whose rates may differ widely.
     majority : float
         The share of runs the claim needs, in (0, 1).
     confidence : float
@@ -782,7 +786,8 @@ def check_completes_after_failure(table, *, pair, majority=0.5, confidence=0.95)
     Raises
     ------
     ValueError
-        If no run of ``pair`` had its leader fail.
+        If ``env`` names no world of the table, or no run of ``pair`` (in ``env``) had its
+        leader fail.
 
     Notes
     -----
@@ -798,14 +803,19 @@ def check_completes_after_failure(table, *, pair, majority=0.5, confidence=0.95)
     (0.95, 0.764, 'supported')
     """
     rows = table[(table["pair"] == pair) & table["leader_failed"].astype(bool)]
+    where = pair
+    if env is not None:
+        if env not in set(table["env"]):
+            raise ValueError(f"`env` must name a world of the table, got {env!r}")
+        rows, where = rows[rows["env"] == env], f"{pair}, {env}"
     if rows.empty:
-        raise ValueError(f"`table` has no run of {pair!r} whose leader failed")
+        raise ValueError(f"`table` has no run of {where} whose leader failed")
     k, n = int(rows["success"].sum()), len(rows)
     lo, hi = (float(v) for v in wilson_interval(k, n, confidence=confidence))
     outcome = (
         "supported" if lo > majority else "contradicted" if hi < majority else "not supported"
     )
-    return verdict(f"the follower completes the task after the leader fails ({pair})",
+    return verdict(f"the follower completes the task after the leader fails ({where})",
                    f"Wilson {confidence:.0%} CI of the success rate against {majority:g}",
                    statistic=k / n, p_value=math.nan, ci=(lo, hi), n=n,
                    outcome=outcome)  # fmt: skip

@@ -156,6 +156,21 @@ def test_check_completes_after_failure_verdicts(successes, expected):
     assert row["verdict"] == expected
 
 
+def test_check_completes_after_failure_world_by_world():
+    # Open: 19 of 20 complete; six obstacles: 1 of 20. Pooled 20 of 40 hides both.
+    done = [i < 19 for i in range(20)] + [i < 1 for i in range(20)]
+    env = ["open"] * 20 + ["six-obstacles"] * 20
+    table = pd.DataFrame({"pair": "it2/it2", "leader_failed": True, "env": env, "success": done})
+    assert check_completes_after_failure(table, pair="it2/it2")["verdict"] == "not supported"
+    row = check_completes_after_failure(table, pair="it2/it2", env="open")
+    assert (row["n"], row["statistic"], row["verdict"]) == (20, 0.95, "supported")
+    assert "open" in row["claim"]
+    row = check_completes_after_failure(table, pair="it2/it2", env="six-obstacles")
+    assert (row["n"], row["statistic"], row["verdict"]) == (20, 0.05, "contradicted")
+    with pytest.raises(ValueError, match=r"`env`.*'oval'"):
+        check_completes_after_failure(table, pair="it2/it2", env="oval")
+
+
 def test_jittered_worlds_same_seed_same_worlds():
     a = jittered_worlds("six-obstacles", n_worlds=3, seed=4)
     b = jittered_worlds("six-obstacles", n_worlds=3, seed=4)
