@@ -1007,9 +1007,13 @@ class _Simulation:
         gid = {id(w): i for i, w in enumerate(distinct)}
         index = np.array([gid[id(w)] for w in worlds])
         self.shared = len(distinct) == 1
+        # One column per run (or one shared world), fixed for the whole batch: exact passes
+        # take the columns of their runs (self.run), and only the sensing kernel's float32
+        # arrays follow the live runs as finished ones are dropped.
         self.geom = _compile(distinct if self.shared else worlds)
         self.geom_grown = _compile(distinct if self.shared else worlds,
                                    inflate=config.robot_radius)  # fmt: skip
+        self.sense_geom = self.geom.kernel
         self.table = _Table(distinct)
         self.tix = index
         self.target = np.array([w.target for w in worlds])
@@ -1117,7 +1121,7 @@ class _Simulation:
 
     def _cast_subset(self, geom, li, px, py, dx, dy):
         """Exact casts of single rays, one per (live run ``li``, ray)."""
-        return _cast(geom.take(li), px[None], py[None], dx[None], dy[None])[0]
+        return _cast(geom.take(self.run[li]), px[None], py[None], dx[None], dy[None])[0]
 
     def _leader_gather(self):
         """Flat indices of each robot's assigned leader (into (L * N) arrays), for poses
@@ -1146,9 +1150,9 @@ class _Simulation:
     def _sense(self, k, sel=None):
         cfg = self.cfg
         if sel is None:  # the heading's cos and sin come from _measure, at the same poses
-            geom, pose, present, cs = self.geom, self.pose, self.present, self.cos_sin
+            geom, pose, present, cs = self.sense_geom, self.pose, self.present, self.cos_sin
         else:
-            geom = self.geom if self.shared else self.geom.take(sel)
+            geom = self.sense_geom.take(sel)
             pose, present, cs = self.pose[sel], self.present[sel], None
         true = _ranges(geom, pose[..., :2], pose[..., 2], present, sensor=cfg.sensor,
                        radius=cfg.robot_radius, cos_sin=cs)  # fmt: skip
@@ -1334,7 +1338,8 @@ class _Simulation:
             d[~moved] = np.inf
         if near.any():
             li, ri = np.nonzero(near)
-            d[li, ri] = _distance(self.geom.take(li), x[li, ri][None], y[li, ri][None])[0]
+            d[li, ri] = _distance(self.geom.take(self.run[li]), x[li, ri][None],
+                                  y[li, ri][None])[0]  # fmt: skip
         d[~present] = np.inf
         gap = _reduce_robots(np.minimum, np.maximum(d - rad, 0.0))
         np.minimum(self.min_clear, gap, out=self.min_clear)
@@ -1517,9 +1522,7 @@ class _Simulation:
             if val is not None:
                 setattr(self, name, val[keep])
         self.cos_sin = tuple(a[keep] for a in self.cos_sin)
-        if not self.shared:
-            self.geom = self.geom.take(keep)
-            self.geom_grown = self.geom_grown.take(keep)
+        self.sense_geom = self.sense_geom.take(keep)
         self.run = self.run[keep]
         return keep
 

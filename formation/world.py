@@ -897,6 +897,21 @@ class _KernelGeometry:
     seg: np.ndarray
     circ: np.ndarray
 
+    @property
+    def kernel(self):
+        """Itself: what :func:`formation.sensors._ranges` reads of a geometry."""
+        return self
+
+    def take(self, runs):
+        """Select runs (only when there is one world per run): the same arrays as taking the
+        :class:`_Geometry` first, bit for bit (every term is computed column by column)."""
+        if self.box.shape[1] == 1:
+            return self
+        c = np.ascontiguousarray
+        return _KernelGeometry(ox=c(self.ox[runs]), oy=c(self.oy[runs]),
+                               box=c(self.box[:, runs]), seg=c(self.seg[:, :, runs]),
+                               circ=c(self.circ[:, :, runs]))  # fmt: skip
+
 
 @dataclass(frozen=True, eq=False)
 class _Geometry:

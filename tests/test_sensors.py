@@ -240,6 +240,24 @@ def test_ranges_kernel_equals_numpy_with_one_world_per_run(rng):
         np.testing.assert_array_equal(fast, slow)
 
 
+def test_kernel_geometry_take_equals_geometry_take_then_kernel():
+    # The simulator takes the sensing kernel's arrays of the live runs from the whole batch's
+    # (formation.sim): they must be the arrays built from the taken geometry, bit for bit.
+    from formation.world import _compile, jitter_world
+
+    base = load_world("oval")
+    worlds = [jitter_world(base, np.random.default_rng(s), obstacle_px=10.0) for s in range(30)]
+    g = _compile(worlds)
+    for sel in (np.arange(30) % 3 != 1, np.array([29, 0, 4]), np.array([7])):
+        a, b = g.take(sel).kernel, g.kernel.take(sel)
+        for name in ("ox", "oy", "box", "seg", "circ"):
+            np.testing.assert_array_equal(getattr(b, name), getattr(a, name), err_msg=name)
+            assert getattr(b, name).dtype == getattr(a, name).dtype
+            assert getattr(b, name).flags.c_contiguous
+    shared = _compile([base])
+    assert shared.kernel.take(np.array([0, 0])) is shared.kernel  # one world: nothing to take
+
+
 def test_read_ranges_refuses_non_finite_poses():
     with pytest.raises(ValueError, match="`poses` must be finite"):
         read_ranges(load_world("open"), [[100.0, np.nan, 0.0]])
