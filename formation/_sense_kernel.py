@@ -255,30 +255,31 @@ def leader_echo(px, py, theta, lx, ly, visible, rays, beam_rays, radius, out):
 
 
 @njit(cache=True, error_model="numpy")
-def distance(px, py, xmin, xmax, ymin, ymax, ax, ay, ex, ey, cx, cy, cr, out):
+def distance(px, py, cols, xmin, xmax, ymin, ymax, ax, ay, ex, ey, cx, cy, cr, out):
     """Fill ``out`` (M,) with the unsigned distance from M points to the geometry (float64).
 
     Bit for bit ``formation.sim._distance``'s numpy expression, without its (primitives, M)
     temporaries: the box ``xmin, xmax, ymin, ymax`` (W,), segments ``ax, ay, ex, ey`` (S, W)
-    and circles ``cx, cy, cr`` (C, W), where W is 1 (one world for every point) or M (one per
-    point). The minimum over primitives is exact whatever its order; a degenerate segment's
-    projection parameter is clipped as ``np.clip`` then ``isfinite`` do (NaN to 0).
+    and circles ``cx, cy, cr`` (C, W); point ``j`` is measured in world ``cols[j]`` (W is 1
+    for one world for every point). The minimum over primitives is exact whatever its order;
+    a degenerate segment's projection parameter is clipped as ``np.clip`` then ``isfinite``
+    do (NaN to 0).
     """
     m = px.shape[0]
     shared = xmin.shape[0] == 1
     for j in range(m):
-        w = 0 if shared else j
+        w = 0 if shared else cols[j]
         x, y = px[j], py[j]
         out[j] = min(min(x - xmin[w], xmax[w] - x), min(y - ymin[w], ymax[w] - y))
     for k in range(cx.shape[0]):
         for j in range(m):
-            w = 0 if shared else j
+            w = 0 if shared else cols[j]
             v = abs(np.hypot(cx[k, w] - px[j], cy[k, w] - py[j]) - cr[k, w])
             if v < out[j]:
                 out[j] = v
     for k in range(ax.shape[0]):
         for j in range(m):
-            w = 0 if shared else j
+            w = 0 if shared else cols[j]
             exk, eyk = ex[k, w], ey[k, w]
             rx, ry = px[j] - ax[k, w], py[j] - ay[k, w]
             ee = exk * exk + eyk * eyk

@@ -649,24 +649,30 @@ class SimResult:
 # --------------------------------------------------------------------------------------------
 
 
-def _distance(g: _Geometry, px, py):
+def _distance(g: _Geometry, px, py, cols=None):
     """Unsigned distance (m, R) from points inside the area to the nearest geometry.
 
     Points of shape (1, M) with the geometry's primitives (P, 1, W), W 1 or M (the
     simulator's calls), go to the compiled :func:`formation._sense_kernel.distance`, bit for
-    bit :func:`_distance_numpy`; any other shape to :func:`_distance_numpy`.
+    bit :func:`_distance_numpy`; any other shape to :func:`_distance_numpy`. With ``cols``
+    (M,), point ``j`` is measured in the geometry's world ``cols[j]`` (as
+    ``_distance(g.take(cols), px, py)``, without copying the geometry).
     """
     px, py = np.asarray(px, dtype=float), np.asarray(py, dtype=float)
-    if not (px.ndim == 2 and px.shape[0] == 1 and g.ax.ndim == 3 and g.ax.shape[1] == 1
-            and g.xmin.shape[-1] in (1, px.shape[1])):  # fmt: skip
+    if cols is not None and g.xmin.shape[-1] > 1:
+        cols = np.ascontiguousarray(cols, dtype=np.int64)
+        if not (px.ndim == 2 and px.shape[0] == 1 and cols.shape == px.shape[1:]
+                and g.ax.ndim == 3 and g.ax.shape[1] == 1):  # fmt: skip
+            return _distance_numpy(g.take(cols), px, py)
+    elif not (px.ndim == 2 and px.shape[0] == 1 and g.ax.ndim == 3 and g.ax.shape[1] == 1
+              and g.xmin.shape[-1] in (1, px.shape[1])):  # fmt: skip
         return _distance_numpy(g, px, py)
+    else:
+        cols = np.arange(px.shape[1])
     from formation._sense_kernel import distance  # numba: imported on first use only
 
-    flat = lambda a: np.ascontiguousarray(a[:, 0, :])  # noqa: E731  (P, 1, W) -> (P, W)
     out = np.empty(px.shape[1])
-    distance(np.ascontiguousarray(px[0]), np.ascontiguousarray(py[0]),
-             *(np.ascontiguousarray(b.reshape(-1)) for b in (g.xmin, g.xmax, g.ymin, g.ymax)),
-             *(flat(a) for a in (g.ax, g.ay, g.ex, g.ey, g.cx, g.cy, g.cr)), out)  # fmt: skip
+    distance(np.ascontiguousarray(px[0]), np.ascontiguousarray(py[0]), cols, *g.planar, out)
     return out[None]
 
 
@@ -1338,8 +1344,8 @@ class _Simulation:
             d[~moved] = np.inf
         if near.any():
             li, ri = np.nonzero(near)
-            d[li, ri] = _distance(self.geom.take(self.run[li]), x[li, ri][None],
-                                  y[li, ri][None])[0]  # fmt: skip
+            d[li, ri] = _distance(self.geom, x[li, ri][None], y[li, ri][None],
+                                  cols=self.run[li])[0]  # fmt: skip
         d[~present] = np.inf
         gap = _reduce_robots(np.minimum, np.maximum(d - rad, 0.0))
         np.minimum(self.min_clear, gap, out=self.min_clear)

@@ -969,6 +969,15 @@ class _Geometry:
             circ=np.ascontiguousarray(np.stack([flat(a) for a in (cx, cy, cr)])),
         )
 
+    @cached_property
+    def planar(self):
+        """The terms as contiguous arrays for :func:`formation._sense_kernel.distance`: the
+        box ``xmin, xmax, ymin, ymax`` (W,), then ``ax, ay, ex, ey, cx, cy, cr`` (P, W)."""
+        box = (np.ascontiguousarray(b.reshape(-1)) for b in (self.xmin, self.xmax, self.ymin,
+                                                              self.ymax))  # fmt: skip
+        terms = (self.ax, self.ay, self.ex, self.ey, self.cx, self.cy, self.cr)
+        return (*box, *(np.ascontiguousarray(a.reshape(a.shape[0], a.shape[-1])) for a in terms))
+
     def lift(self, ndim):
         """The same geometry with primitive arrays shaped (P, 1, ..., 1, Rw), ndim + 1 axes."""
         cache = self.__dict__.setdefault("_lifted", {})

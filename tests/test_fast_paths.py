@@ -179,4 +179,9 @@ def test_distance_kernel_equals_numpy_bit_for_bit(name, inflate):
     per_point = _compile([worlds[i] for i in rng.integers(0, len(worlds), 500)], inflate=inflate)
     np.testing.assert_array_equal(_distance(per_point, px, py),
                                   _distance_numpy(per_point, px, py))  # fmt: skip
+    # Points measured in chosen worlds of a batch's geometry (the simulator's exact pass).
+    batch = _compile([worlds[i % len(worlds)] for i in range(40)], inflate=inflate)
+    cols = np.sort(rng.integers(0, 40, 500))
+    np.testing.assert_array_equal(_distance(batch, px, py, cols=cols),
+                                  _distance_numpy(batch.take(cols), px, py))  # fmt: skip
     assert np.all(np.isfinite(fast))
