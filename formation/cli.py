@@ -14,6 +14,8 @@ plot DIR`` writes a sweep's standard figures into DIR as PNG files.
 """
 
 import argparse
+import contextlib
+import io
 import math
 import os
 import sys
@@ -25,7 +27,7 @@ from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.fuzzy import RULE_READINGS
 from formation.shapes import SHAPES
 
-__all__ = ["build_parser", "main"]
+__all__ = ["build_parser", "main", "run_in_process"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -337,3 +339,34 @@ def main(argv: list[str] | None = None) -> int:
         return _plot(args, args.subparser)
     parser.print_help()
     return 0
+
+
+def run_in_process(argv: list[str]) -> tuple[int, str]:
+    """Run the command line in this process, as a shell would, and capture what it says.
+
+    Parameters
+    ----------
+    argv : list of str
+        Arguments without the program name.
+
+    Returns
+    -------
+    code : int
+        The exit status: :func:`main`'s return value, or the code argparse exits with (2 for
+        a bad argument, 0 for ``--help``).
+    stderr : str
+        Everything written to standard error (standard output is discarded).
+
+    Examples
+    --------
+    >>> code, err = run_in_process(["run", "--env", "moon"])
+    >>> code, err.splitlines()[-1].split(": ", 1)[0]
+    (2, 'python -m formation run')
+    """
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            code = main(argv)
+    except SystemExit as stop:
+        code = stop.code
+    return code, err.getvalue()

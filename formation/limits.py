@@ -7,9 +7,6 @@ Both feed the book's "Limits and failure modes" chapter; the tests check that ev
 names its culprit and that every faulted run stays sound.
 """
 
-import contextlib
-import io
-
 import numpy as np
 import pandas as pd
 
@@ -115,19 +112,14 @@ class _CommandLineError(ValueError):
 
 def _cli(extra):
     """Run ``python -m formation run`` in process with ``extra`` arguments; raise its error."""
-    from formation.cli import main
+    from formation.cli import run_in_process
 
     argv = ["run", "--env", "open", "--leader", "it2", "--follower", "it2", "--out",
             "unused-output-folder", "--t-max", "0.1", *extra]  # fmt: skip
-    err = io.StringIO()
-    try:
-        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            code = main(argv)
-    except SystemExit as stop:
-        code = stop.code
+    code, err = run_in_process(argv)
     if code != 2:
         raise RuntimeError(f"the command line accepted {extra}")
-    raise _CommandLineError(err.getvalue().strip())
+    raise _CommandLineError(err.strip())
 
 
 def refused_inputs() -> pd.DataFrame:

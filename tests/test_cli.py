@@ -243,23 +243,15 @@ def test_fuzz_command_line_parser_exits_cleanly(argv):
        noise=st.sampled_from(["0", "-0", "nan", "inf", "-1", "1e308", "2"]))  # fmt: skip
 def test_fuzz_main_refuses_bad_values_in_one_line(tmp_path_factory, env, runs, seed, noise):
     # main() in process, on a 0.1 s horizon (a valid combination runs one step and exits 0).
-    import contextlib
-    import io
-
-    from formation.cli import main
+    from formation.cli import run_in_process
 
     out = tmp_path_factory.mktemp("cli") / "o"
     argv = ["run", "--env", env, "--leader", "it2", "--follower", "it2", "--out", str(out),
             "--runs", runs, "--seed", seed, "--sensor-noise", noise, "--t-max", "0.1"]  # fmt: skip
-    err = io.StringIO()
-    try:
-        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            code = main(argv)
-    except SystemExit as stop:
-        code = stop.code
+    code, err = run_in_process(argv)
     assert code in (0, 2)
     if code == 2:
-        assert len(err.getvalue().strip().splitlines()) == 1, err.getvalue()
+        assert len(err.strip().splitlines()) == 1, err
         assert not out.exists()
     else:
         assert (out / "summary.csv").exists()
