@@ -135,15 +135,18 @@ class SensorModel:
         unique.setflags(write=False)
         return unique, index.reshape(len(self.angles), self.rays_per_beam)
 
-    @property
+    @cached_property
     def distinct_rays(self) -> tuple[np.ndarray, np.ndarray]:
         """The distinct ray directions, and for each ray of :attr:`ray_angles` its index there.
 
         Neighbouring beams share their edge rays (with the defaults, 9 rays are 7 directions);
-        the simulator casts each direction once.
+        the simulator casts each direction once. Computed once per model (the simulator reads
+        it every step): do not modify the arrays (the directions are read-only; the index
+        stays writeable, as the compiled kernels take it).
         """
         rays = np.round(np.asarray(self.ray_angles), 12)
         unique, index = np.unique(rays, return_inverse=True)
+        unique.setflags(write=False)
         return unique, index.reshape(-1)
 
     @property

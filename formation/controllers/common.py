@@ -289,7 +289,12 @@ def _leader_ranges(pose, leader_pose, visible, *, sensor, radius=constants.ROBOT
 
     unique, index = sensor._exact_rays
     shape = np.broadcast_shapes(pose.shape[:-1], leader_pose.shape[:-1], visible.shape)
-    flat = lambda a: np.ascontiguousarray(np.broadcast_to(a, shape).reshape(-1))  # noqa: E731
+
+    def flat(a):
+        if a.shape != shape:  # the simulator's arrays already have the shape: no broadcast
+            a = np.broadcast_to(a, shape)
+        return np.ascontiguousarray(a.reshape(-1))
+
     out = np.empty((math.prod(shape), index.shape[0]))
     leader_echo(flat(pose[..., 0]), flat(pose[..., 1]), flat(pose[..., 2]),
                 flat(leader_pose[..., 0]), flat(leader_pose[..., 1]), flat(visible), unique,
