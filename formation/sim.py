@@ -659,16 +659,15 @@ def _distance(g: _Geometry, px, py, cols=None):
     ``_distance(g.take(cols), px, py)``, without copying the geometry).
     """
     px, py = np.asarray(px, dtype=float), np.asarray(py, dtype=float)
-    if cols is not None and g.xmin.shape[-1] > 1:
-        cols = np.ascontiguousarray(cols, dtype=np.int64)
-        if not (px.ndim == 2 and px.shape[0] == 1 and cols.shape == px.shape[1:]
-                and g.ax.ndim == 3 and g.ax.shape[1] == 1):  # fmt: skip
-            return _distance_numpy(g.take(cols), px, py)
-    elif not (px.ndim == 2 and px.shape[0] == 1 and g.ax.ndim == 3 and g.ax.shape[1] == 1
-              and g.xmin.shape[-1] in (1, px.shape[1])):  # fmt: skip
-        return _distance_numpy(g, px, py)
+    points = px.ndim == 2 and px.shape[0] == 1 and g.ax.ndim == 3 and g.ax.shape[1] == 1
+    if cols is None:
+        if not (points and g.xmin.shape[-1] in (1, px.shape[1])):
+            return _distance_numpy(g, px, py)
+        cols = np.arange(px.shape[1])  # point j in world j (ignored for one shared world)
     else:
-        cols = np.arange(px.shape[1])
+        cols = np.ascontiguousarray(cols, dtype=np.int64)
+        if not (points and cols.shape == px.shape[1:]):
+            return _distance_numpy(g.take(cols), px, py)
     from formation._sense_kernel import distance  # numba: imported on first use only
 
     out = np.empty(px.shape[1])
