@@ -11,7 +11,7 @@ JB_FLAGS := -W -n --keep-going
 JB_BUILD := $(BIN)/jupyter-book build . --config book/_config.yml --toc book/_toc.yml \
             --path-output book $(JB_FLAGS)
 
-.PHONY: all book test lint lock clean venv
+.PHONY: all book test lint lock clean venv robustness-data
 
 all: test book
 
@@ -36,6 +36,12 @@ lint: $(STAMP)
 
 test: lint
 	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+# Chapter 8's grids at 1,000 runs per cell (about 12 minutes on two cores), stored in
+# data/robustness/. Rerun after a change that moves any simulated value: the chapter re-runs
+# part of every grid, and computes a grid itself (and warns) when its table is stale.
+robustness-data: $(STAMP)
+	$(BIN)/python -m formation grids data/robustness/grids.toml
 
 # Regenerate environment.lock from environment.in (needs the package registry).
 lock:

@@ -7,6 +7,7 @@ variable ``FORMATION_DATA`` to use a copy of that folder elsewhere.
 """
 
 import os
+import tomllib
 from pathlib import Path
 
 
@@ -43,3 +44,35 @@ def data_path(*parts: str) -> Path:
             "checkout, or from the folder named by the FORMATION_DATA environment variable"
         )
     return path
+
+
+def read_toml(path, what: str) -> tuple[Path, dict]:
+    """Read a TOML file whose errors name it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    what : str
+        What the file is, for the message ("sweep file").
+
+    Returns
+    -------
+    path : pathlib.Path
+        ``path`` as a Path.
+    doc : dict
+        The parsed document.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be read or is not valid TOML; the message starts with its path.
+    """
+    path = Path(path)
+    try:
+        with path.open("rb") as handle:
+            return path, tomllib.load(handle)
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read the {what}: {err.strerror}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{path}: not valid TOML: {err}") from None

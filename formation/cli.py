@@ -10,7 +10,9 @@ succeeded.
 ``python -m formation sweep CONFIG.toml --out DIR`` runs a sweep (:mod:`formation.sweep`) on
 a local process pool with a progress bar; run again, it finishes the missing chunks. An
 interrupted sweep (Ctrl-C) keeps its finished chunks and exits 130. ``python -m formation
-plot DIR`` writes a sweep's standard figures into DIR as PNG files.
+plot DIR`` writes a sweep's standard figures into DIR as PNG files. ``python -m formation
+grids GRIDS.toml`` runs the robustness grids of a grid file in full and stores their tables
+beside it (:mod:`formation.stored`).
 """
 
 import argparse
@@ -180,6 +182,20 @@ def build_parser() -> argparse.ArgumentParser:
         "(default: the first that varies)",
     )
     plot.set_defaults(subparser=plot)
+
+    grids = sub.add_parser("grids", help="run a grid file's robustness grids in full and store "
+                                         "their tables (formation.stored)")  # fmt: skip
+    grids.add_argument("config", type=Path, metavar="GRIDS.toml",
+                       help="grid file (see data/robustness/grids.toml)")  # fmt: skip
+    grids.add_argument("--only", action="append", default=None, metavar="NAME",
+                       help="run this grid only (repeatable; default: every grid)")  # fmt: skip
+    grids.add_argument("--out", type=Path, default=None,
+                       help="folder of the tables (default: the grid file's)")  # fmt: skip
+    grids.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                       help="worker processes (default: the number of CPUs; 1: in this "
+                            "process)")  # fmt: skip
+    grids.add_argument("--no-progress", action="store_true", help="no progress bar")
+    grids.set_defaults(subparser=grids)
     return parser
 
 
@@ -310,6 +326,37 @@ def _plot(args, parser) -> int:
     return 0
 
 
+def _grids(args, parser) -> int:
+    from formation.robustness import process_pool
+    from formation.stored import compute_grids, load_grids
+
+    try:
+        known = load_grids(args.config)
+    except ValueError as err:
+        parser.error(f"argument GRIDS.toml: {_one_line(err)}")
+    for name in args.only or ():
+        if name not in known:
+            parser.error(f"argument --only: {name!r} is not a grid of {args.config} "
+                         f"(its grids: {', '.join(known)})")  # fmt: skip
+    if args.out is not None and not args.out.is_dir():
+        parser.error(f"argument --out: {str(args.out)!r} is not a folder")
+    pool = None if args.workers == 1 else process_pool(args.workers)
+    try:
+        paths = compute_grids(args.config, names=args.only, out=args.out, executor=pool,
+                              progress=not args.no_progress)  # fmt: skip
+    except KeyboardInterrupt:
+        print("interrupted: the grids written before are kept; the one running is not",
+              file=sys.stderr)  # fmt: skip
+        return 130
+    except OSError as err:
+        parser.error(f"argument --out: cannot write the tables: {err.strerror}")
+    finally:
+        if pool is not None:
+            pool.shutdown(cancel_futures=True)
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line and return its exit status.
 
@@ -337,6 +384,8 @@ def main(argv: list[str] | None = None) -> int:
         return _sweep(args, args.subparser)
     if args.command == "plot":
         return _plot(args, args.subparser)
+    if args.command == "grids":
+        return _grids(args, args.subparser)
     parser.print_help()
     return 0
 

@@ -34,13 +34,13 @@ import queue
 import secrets
 import signal
 import sys
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from formation._data import read_toml
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.experiments import SUMMARY_COLUMNS, run_scenario
 from formation.fuzzy import RULE_READINGS
@@ -429,14 +429,7 @@ def load_sweep(path) -> Sweep:
     >>> len(s.configs), len(s.seeds), len(s.chunks())
     (8, 16, 16)
     """
-    path = Path(path)
-    try:
-        with path.open("rb") as handle:
-            doc = tomllib.load(handle)
-    except OSError as err:
-        raise ValueError(f"{path}: cannot read the sweep file: {err.strerror}") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{path}: not valid TOML: {err}") from None
+    path, doc = read_toml(path, "sweep file")
 
     def fail(where, message):
         raise ValueError(f"{path}: {where}: {message}") from None

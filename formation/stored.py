@@ -1,0 +1,385 @@
+"""Grids of the robustness study computed once, kept in ``data/``, and re-checked by fresh runs.
+
+Chapter 8's grids in the four Table 2 worlds have 1,000 runs per cell: 158,000 simulations,
+about fifteen minutes on two cores, three times the chapter's budget. They are computed
+by ``python -m formation grids data/robustness/grids.toml`` (``make robustness-data``) and
+stored beside that file, one table per grid (``NAME.csv.gz``, floats written exactly) with
+its description (``NAME.json``: the grid's fields, the table's SHA-256, the versions that
+made it).
+
+A stored table is never taken on trust. :func:`stored_grid` reads it only if its fields equal
+the grid file's and its digest matches, then re-runs the first ``check_runs`` runs of every
+cell here and now with the current code and compares every column of every row, bit for bit
+(run ``i`` of a cell has the same seed, jittered world and start pose whatever the number of
+runs: :func:`formation.robustness.run_grid`). Any difference, or a missing or altered file,
+and the whole grid is recomputed in place, with a warning that says why: a stale table can
+slow the chapter down but cannot reach it.
+
+A grid file (TOML) has a ``[defaults]`` table and one ``[grids.NAME]`` table per grid, both
+holding :func:`~formation.robustness.run_grid` arguments: ``envs``, ``pairs`` (a list of
+``[leader, follower]``), ``runs``, ``n_worlds``, ``seed``, ``sensor_noise``,
+``sensor_dropout``, ``actuator_noise``, ``fou_scale``, ``leader_fails_at``, ``conditions``
+(a list of ``[sensor_noise, sensor_dropout, actuator_noise]``), ``obstacle_px``,
+``start_px``, ``heading_rad``, and ``t_max`` (s, the simulation's horizon; SimConfig's by
+default).
+"""
+
+import gzip
+import hashlib
+import io
+import json
+import platform
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from formation import __version__
+from formation._data import data_path, read_toml
+from formation.robustness import run_grid
+from formation.sim import SimConfig
+
+__all__ = ["GRID_FIELDS", "StaleGridWarning", "StoredGrid", "compute_grids", "load_grids",
+           "stored_grid"]  # fmt: skip
+
+#: The fields a grid may set (:func:`formation.robustness.run_grid`'s arguments, and ``t_max``).
+GRID_FIELDS = ("envs", "pairs", "runs", "n_worlds", "seed", "sensor_noise", "sensor_dropout",
+               "actuator_noise", "fou_scale", "leader_fails_at", "conditions", "obstacle_px",
+               "start_px", "heading_rad", "t_max")  # fmt: skip
+
+_REQUIRED = ("envs", "pairs", "runs", "n_worlds")
+_LISTS = ("sensor_noise", "sensor_dropout", "actuator_noise", "fou_scale")
+_NUMBERS = ("leader_fails_at", "obstacle_px", "start_px", "heading_rad", "t_max")
+_INTEGERS = ("runs", "n_worlds", "seed")
+
+
+class StaleGridWarning(UserWarning):
+    """A stored grid could not be used (missing, altered, or not what the code gives now)."""
+
+
+def _number(x) -> bool:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x)
+
+
+def _check_grid(name, grid, fail) -> dict:
+    """Check one grid's fields; return them in a JSON-able normal form (lists, floats)."""
+    from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
+    from formation.world import world_names
+
+    def bad(key, message):
+        fail(f"[grids.{name}] `{key}`", message)
+
+    for key in grid:
+        if key not in GRID_FIELDS:
+            bad(key, f"unknown field (known: {', '.join(GRID_FIELDS)})")
+    for key in _REQUIRED:
+        if key not in grid:
+            bad(key, "missing (give it here or in [defaults])")
+    out = {}
+    for key, value in grid.items():
+        if key == "envs":
+            known = world_names()
+            if not (isinstance(value, list) and value
+                    and all(isinstance(v, str) and v in known for v in value)):  # fmt: skip
+                bad(key, f"must be a list of world names ({', '.join(known)}), got {value!r}")
+            out[key] = list(value)
+        elif key == "pairs":
+            ok = isinstance(value, list) and value and all(
+                isinstance(p, list) and len(p) == 2 and p[0] in LEADER_KINDS
+                and p[1] in FOLLOWER_KINDS for p in value)  # fmt: skip
+            if not ok:
+                bad(key, f"must be a list of [leader, follower] kinds (leaders: "
+                         f"{', '.join(LEADER_KINDS)}; followers: {', '.join(FOLLOWER_KINDS)}), "
+                         f"got {value!r}")  # fmt: skip
+            out[key] = [list(p) for p in value]
+        elif key in _INTEGERS:
+            least = 0 if key == "seed" else 1
+            if isinstance(value, bool) or not isinstance(value, int) or value < least:
+                bad(key, f"must be an integer >= {least}, got {value!r}")
+            out[key] = value
+        elif key in _LISTS:
+            if not (isinstance(value, list) and value
+                    and all(_number(v) and v >= 0 for v in value)):  # fmt: skip
+                bad(key, f"must be a non-empty list of numbers >= 0, got {value!r}")
+            out[key] = [float(v) for v in value]
+        elif key == "conditions":
+            if not (isinstance(value, list) and value and all(
+                    isinstance(c, list) and len(c) == 3 and all(_number(v) and v >= 0 for v in c)
+                    for c in value)):  # fmt: skip
+                bad(key, f"must be a list of [sensor_noise, sensor_dropout, actuator_noise] "
+                         f"(numbers >= 0), got {value!r}")  # fmt: skip
+            out[key] = [[float(v) for v in c] for c in value]
+        else:  # _NUMBERS
+            if not (_number(value) and value >= 0) or (key == "t_max" and value == 0):
+                bad(key, f"must be a number {'>' if key == 't_max' else '>='} 0, got {value!r}")
+            out[key] = float(value)
+    if "conditions" in out and any(k in out for k in ("sensor_noise", "sensor_dropout",
+                                                      "actuator_noise")):  # fmt: skip
+        bad("conditions", "replaces sensor_noise, sensor_dropout and actuator_noise: "
+                          "give either, not both")  # fmt: skip
+    return dict(sorted(out.items()))
+
+
+def load_grids(path) -> dict[str, dict]:
+    """Read a grid file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The TOML file: ``[defaults]`` (optional) and ``[grids.NAME]`` tables of
+        :data:`GRID_FIELDS` (see the module's description).
+
+    Returns
+    -------
+    dict of str to dict
+        Each grid's fields, ``[defaults]`` filled in, in a normal form (lists and floats)
+        that :func:`stored_grid` compares with a stored table's.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be read or is not TOML, or a table or field is unknown, missing
+        or invalid; the message starts with the file's path and names the table and field.
+
+    Examples
+    --------
+    >>> from formation._data import data_path
+    >>> grids = load_grids(data_path("robustness", "grids.toml"))
+    >>> grids["noise"]["runs"], grids["noise"]["sensor_noise"]
+    (1000, [0.0, 10.0, 20.0])
+    """
+    path, doc = read_toml(path, "grid file")
+
+    def fail(where, message):
+        raise ValueError(f"{path}: {where}: {message}") from None
+
+    for key in doc:
+        if key not in ("defaults", "grids"):
+            fail(f"`{key}`", "unknown table (known: defaults, grids)")
+    defaults = doc.get("defaults", {})
+    grids = doc.get("grids", {})
+    if not isinstance(defaults, dict):
+        fail("`defaults`", "must be a table")
+    if not isinstance(grids, dict) or not grids or not all(isinstance(g, dict)
+                                                           for g in grids.values()):  # fmt: skip
+        fail("`grids`", "must hold one or more [grids.NAME] tables")
+    for key in defaults:
+        if key not in GRID_FIELDS:
+            fail(f"[defaults] `{key}`", f"unknown field (known: {', '.join(GRID_FIELDS)})")
+    return {name: _check_grid(name, {**defaults, **grid}, fail) for name, grid in grids.items()}
+
+
+def _run(spec, *, runs=None, executor=None, progress=False) -> pd.DataFrame:
+    """:func:`run_grid` on a grid's fields (``runs`` replaced when given)."""
+    kwargs = {k: v for k, v in spec.items() if k != "t_max"}
+    kwargs["pairs"] = [tuple(p) for p in spec["pairs"]]
+    if "conditions" in spec:
+        kwargs["conditions"] = [tuple(c) for c in spec["conditions"]]
+    if runs is not None:
+        kwargs["runs"] = runs
+    config = SimConfig(t_max=spec["t_max"]) if "t_max" in spec else None
+    return run_grid(**kwargs, config=config, executor=executor, progress=progress)
+
+
+def _files(directory, name) -> tuple[Path, Path]:
+    directory = Path(directory)
+    return directory / f"{name}.csv.gz", directory / f"{name}.json"
+
+
+def compute_grids(path, *, names=None, out=None, executor=None, progress=True) -> list[Path]:
+    """Run a grid file's grids in full and store their tables.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The grid file (:func:`load_grids`).
+    names : sequence of str, optional
+        The grids to run; all by default.
+    out : str or os.PathLike, optional
+        Where the tables go; the grid file's folder by default. Each grid writes
+        ``NAME.csv.gz`` (byte for byte the same for the same table) and ``NAME.json``.
+    executor : concurrent.futures.Executor, optional
+        Passed to :func:`~formation.robustness.run_grid`; in this process when omitted.
+    progress : bool
+        Show run_grid's progress bar.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+
+    Raises
+    ------
+    ValueError
+        For a malformed grid file, or an unknown name in ``names``.
+    """
+    grids = load_grids(path)
+    names = list(grids) if names is None else list(names)
+    for name in names:
+        if name not in grids:
+            raise ValueError(f"`names`: {name!r} is not a grid of {path} "
+                             f"(its grids: {', '.join(grids)})")  # fmt: skip
+    out = Path(path).parent if out is None else Path(out)
+    written = []
+    for name in names:
+        start = time.perf_counter()
+        table = _run(grids[name], executor=executor, progress=progress)
+        written += _store(out, name, grids[name], table, seconds=time.perf_counter() - start,
+                          made_by=f"python -m formation grids {Path(path).name}")  # fmt: skip
+    return written
+
+
+def _store(out, name, spec, table, *, seconds, made_by) -> list[Path]:
+    """Write a grid's table (``NAME.csv.gz``, the same bytes for the same table) and its
+    description (``NAME.json``)."""
+    text = table.to_csv(index=False, lineterminator="\n")  # floats as repr: exact
+    about = {
+        "grid": name, "fields": spec, "rows": len(table),
+        "columns": {c: str(t) for c, t in table.dtypes.items()},
+        "sha256": hashlib.sha256(text.encode()).hexdigest(), "made_by": made_by,
+        "formation": __version__, "numpy": np.__version__, "python": platform.python_version(),
+        "seconds": round(seconds, 1),
+    }  # fmt: skip
+    data, meta = _files(out, name)
+    data.write_bytes(gzip.compress(text.encode(), mtime=0))
+    meta.write_text(json.dumps(about, indent=1) + "\n")
+    return [data, meta]
+
+
+@dataclass(frozen=True)
+class StoredGrid:
+    """A grid's table as :func:`stored_grid` returns it.
+
+    Attributes
+    ----------
+    name : str
+        The grid's name.
+    table : pandas.DataFrame
+        One row per run, as :func:`~formation.robustness.run_grid` returns it.
+    stored : bool
+        True if the table is the stored one (its checked runs identical to fresh ones);
+        False if it was recomputed here.
+    checked : int
+        Fresh runs compared with the stored table (0 if it was not usable).
+    reason : str
+        Why the stored table was not used ("" when it was).
+    """
+
+    name: str
+    table: pd.DataFrame
+    stored: bool
+    checked: int
+    reason: str = ""
+
+    def __str__(self) -> str:
+        n = self.table.groupby(["env", "pair", "sensor_noise", "sensor_dropout",
+                                "actuator_noise", "fou_scale"]).size()  # fmt: skip
+        size = f"{self.name}: {len(n)} cells x {int(n.min()):,} runs"
+        if n.min() != n.max():
+            size += f" to {int(n.max()):,}"
+        if self.stored:
+            return f"{size}, stored; {self.checked:,} of them re-run here: identical"
+        return f"{size}, computed here ({self.reason})"
+
+
+def _read(directory, name, spec) -> tuple[pd.DataFrame | None, str]:
+    """A stored table if its fields and digest are right, else ``(None, why not)``."""
+    data, meta = _files(directory, name)
+    if not (data.is_file() and meta.is_file()):
+        return None, f"no stored table {data}"
+    try:
+        about = json.loads(meta.read_text())
+        text = gzip.decompress(data.read_bytes()).decode()
+    except (OSError, ValueError, EOFError) as err:
+        return None, f"{data} or {meta.name} unreadable ({err})"
+    if not isinstance(about, dict) or about.get("fields") != spec:
+        old = about.get("fields", {}) if isinstance(about, dict) else {}
+        old = old if isinstance(old, dict) else {}
+        diff = [k for k in dict.fromkeys([*spec, *old]) if spec.get(k) != old.get(k)]
+        return None, f"{meta} was made for other fields of the grid ({', '.join(diff)})"
+    if hashlib.sha256(text.encode()).hexdigest() != about.get("sha256"):
+        return None, f"{data} does not match the SHA-256 in {meta.name} (altered?)"
+    table = pd.read_csv(io.StringIO(text), keep_default_na=False, na_values=[""])  # exact
+    columns = about.get("columns", {})
+    if list(table.columns) != list(columns):
+        return None, f"{data}: its columns differ from those in {meta.name}"
+    return table.astype(columns), ""
+
+
+def _difference(stored, fresh) -> str:
+    """Where two run tables first differ ("" if they are identical)."""
+    if list(stored.columns) != list(fresh.columns):
+        return f"columns differ: stored {list(stored.columns)}, now {list(fresh.columns)}"
+    if len(stored) != len(fresh):
+        return f"{len(stored)} stored runs against {len(fresh)} fresh ones"
+    for column in fresh.columns:
+        a, b = stored[column], fresh[column]
+        if a.dtype != b.dtype:
+            return f"column {column!r}: stored dtype {a.dtype}, now {b.dtype}"
+        same = (a == b) | (a.isna() & b.isna())
+        if not same.all():
+            i = int(np.flatnonzero(~same.to_numpy())[0])
+            row = fresh.iloc[i]
+            cell = ", ".join(f"{k}={row[k]}" for k in ("env", "pair", "sensor_noise",
+                             "sensor_dropout", "actuator_noise", "fou_scale", "run"))  # fmt: skip
+            return f"{column!r} of the run {cell}: stored {a.iloc[i]!r}, now {b.iloc[i]!r}"
+    return ""
+
+
+def stored_grid(name, *, path=None, check_runs=100, executor=None, directory=None) -> StoredGrid:
+    """Return a grid's table: the stored one, re-checked by fresh runs, or a fresh one.
+
+    Parameters
+    ----------
+    name : str
+        The grid.
+    path : str or os.PathLike, optional
+        The grid file (:func:`load_grids`); the repository's ``data/robustness/grids.toml``
+        (chapter 8's grids) by default.
+    check_runs : int
+        Runs ``0 .. check_runs - 1`` of every cell are re-run and compared with the stored
+        rows, every column exactly; at most the grid's ``runs``.
+    executor : concurrent.futures.Executor, optional
+        Where the runs go (:func:`~formation.robustness.run_grid`).
+    directory : str or os.PathLike, optional
+        Where the stored tables are; the grid file's folder by default.
+
+    Returns
+    -------
+    StoredGrid
+        The table and where it came from. When the stored table is missing, altered, made
+        for other fields, or differs from the fresh runs in any value, the whole grid is run
+        here (a :class:`StaleGridWarning` says why; ``python -m formation grids`` refreshes
+        the stored tables).
+
+    Raises
+    ------
+    ValueError
+        For a malformed grid file, an unknown ``name``, or ``check_runs`` not in
+        ``1 .. runs``.
+    """
+    path = data_path("robustness", "grids.toml") if path is None else path
+    grids = load_grids(path)
+    if name not in grids:
+        raise ValueError(f"`name`: {name!r} is not a grid of {path} (its grids: "
+                         f"{', '.join(grids)})")  # fmt: skip
+    spec = grids[name]
+    if isinstance(check_runs, bool) or not isinstance(check_runs, int) or not (
+            1 <= check_runs <= spec["runs"]):  # fmt: skip
+        raise ValueError(f"`check_runs` must be an integer in 1..{spec['runs']} (the grid's "
+                         f"runs), got {check_runs!r}")  # fmt: skip
+    table, reason = _read(Path(path).parent if directory is None else directory, name, spec)
+    if table is not None:
+        fresh = _run(spec, runs=check_runs, executor=executor)
+        part = table[table["run"] < check_runs].reset_index(drop=True)
+        diff = _difference(part, fresh)
+        if not diff:
+            return StoredGrid(name, table, stored=True, checked=len(fresh))
+        reason = f"the stored table is stale: {diff}"
+    warnings.warn(f"grid {name!r}: {reason}; computing it here (`python -m formation grids "
+                  f"{path}` refreshes the stored tables)",
+                  StaleGridWarning, stacklevel=2)  # fmt: skip
+    return StoredGrid(name, _run(spec, executor=executor), stored=False, checked=0, reason=reason)

@@ -1,0 +1,171 @@
+"""Stored robustness grids (formation.stored): exact round trip, and every way a stored table
+can be stale is caught and recomputed rather than used."""
+
+import gzip
+import hashlib
+import json
+import math
+import warnings
+
+import pandas as pd
+import pytest
+
+from formation._data import data_path
+from formation.cli import run_in_process
+from formation.stored import StaleGridWarning, compute_grids, load_grids, stored_grid
+
+GRID = """
+[defaults]
+envs = ["open"]
+pairs = [["it2", "it2"]]
+n_worlds = 2
+t_max = 3.0
+
+[grids.small]
+runs = 3
+sensor_noise = [0.0, 5.0]
+"""
+
+
+@pytest.fixture()
+def grid_file(tmp_path):
+    path = tmp_path / "grids.toml"
+    path.write_text(GRID)
+    return path
+
+
+@pytest.fixture()
+def stored(grid_file):
+    compute_grids(grid_file, progress=False)
+    return grid_file
+
+
+def _fresh(path, runs=None):
+    """The grid computed in full here, as stored_grid would recompute it."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StaleGridWarning)
+        (path.parent / "small.json").unlink(missing_ok=True)
+        return stored_grid("small", path=path, check_runs=1).table
+
+
+def _rewrite(path, change, *, digest=True):
+    """Apply ``change`` to the stored table; update its digest if ``digest``."""
+    data, meta = path.parent / "small.csv.gz", path.parent / "small.json"
+    table = pd.read_csv(data, keep_default_na=False,
+                        na_values=[""])  # fmt: skip
+    change(table)
+    text = table.to_csv(index=False, lineterminator="\n")
+    data.write_bytes(gzip.compress(text.encode(), mtime=0))
+    if digest:
+        about = json.loads(meta.read_text())
+        about["sha256"] = hashlib.sha256(text.encode()).hexdigest()
+        meta.write_text(json.dumps(about))
+
+
+def test_stored_table_is_used_after_an_exact_check(stored):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StaleGridWarning)
+        got = stored_grid("small", path=stored, check_runs=2)
+    assert got.stored and got.checked == 4 and got.reason == ""
+    assert "2 cells x 3 runs, stored; 4 of them re-run here: identical" in str(got)
+    before = (stored.parent / "small.csv.gz").read_bytes()
+    fresh = _fresh(stored)
+    pd.testing.assert_frame_equal(got.table, fresh, check_exact=True)
+    compute_grids(stored, progress=False)  # the same table gives the same bytes
+    assert (stored.parent / "small.csv.gz").read_bytes() == before
+
+
+def test_a_value_the_code_no_longer_gives_is_caught(stored):
+    fresh = _fresh(stored)
+    compute_grids(stored, progress=False)
+
+    def nudge(table):  # what a table from older code looks like: right digest, other value
+        table.loc[1, "formation_rmse_px"] += 1e-9
+
+    _rewrite(stored, nudge)
+    with pytest.warns(StaleGridWarning, match=r"stale: 'formation_rmse_px' of the run .*run=1"):
+        got = stored_grid("small", path=stored, check_runs=2)
+    assert not got.stored and "computed here" in str(got)
+    pd.testing.assert_frame_equal(got.table, fresh, check_exact=True)
+
+
+def test_an_altered_file_is_caught_by_its_digest(stored):
+    _rewrite(stored, lambda t: t.__setitem__("path_length_px", t["path_length_px"] + 1),
+             digest=False)  # fmt: skip
+    with pytest.warns(StaleGridWarning, match="SHA-256"):
+        got = stored_grid("small", path=stored, check_runs=1)
+    assert not got.stored
+
+
+def test_other_fields_or_no_table_mean_recompute(stored):
+    stored.write_text(GRID.replace("runs = 3", "runs = 4"))
+    with pytest.warns(StaleGridWarning, match=r"other fields of the grid \(runs\)"):
+        got = stored_grid("small", path=stored, check_runs=1)
+    assert got.table.groupby("sensor_noise").size().tolist() == [4, 4]
+    with pytest.warns(StaleGridWarning, match="no stored table"):
+        stored_grid("small", path=stored, check_runs=1, directory=stored.parent / "elsewhere")
+
+
+@pytest.mark.parametrize(
+    ("text", "field"),
+    [
+        ("[grids.a]\nenvs = ['moon']\npairs = [['it2', 'it2']]\nruns = 1\nn_worlds = 1",
+         r"\[grids.a\] `envs`"),
+        ("[grids.a]\nenvs = ['open']\npairs = [['it2']]\nruns = 1\nn_worlds = 1",
+         r"\[grids.a\] `pairs`"),
+        ("[grids.a]\nenvs = ['open']\npairs = [['it2', 'it2']]\nn_worlds = 1", r"`runs`: missing"),
+        ("[defaults]\nspeed = 1\n[grids.a]\nruns = 1", r"\[defaults\] `speed`"),
+        ("[grids.a]\nenvs = ['open']\npairs = [['it2', 'it2']]\nruns = 1\nn_worlds = 1\n"
+         "sensor_noise = [-1.0]", r"`sensor_noise`"),
+        ("[grids.a]\nenvs = ['open']\npairs = [['it2', 'it2']]\nruns = 1\nn_worlds = 1\n"
+         "sensor_noise = [1.0]\nconditions = [[0.0, 0.0, 0.0]]", r"`conditions`: replaces"),
+        ("[grids.a]\nenvs = ['open']\npairs = [['it2', 'it2']]\nruns = 1.5\nn_worlds = 1",
+         r"`runs`: must be an integer"),
+        ("[other]\n", r"`other`: unknown table"),
+        ("[grids]\n", r"`grids`: must hold"),
+        ("runs = [", "not valid TOML"),
+    ],
+)  # fmt: skip
+def test_a_malformed_grid_file_names_the_file_and_field(tmp_path, text, field):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=rf"bad\.toml: .*{field}"):
+        load_grids(path)
+
+
+def test_bad_arguments_are_named(stored):
+    with pytest.raises(ValueError, match=r"`check_runs` must be an integer in 1\.\.3"):
+        stored_grid("small", path=stored, check_runs=4)
+    with pytest.raises(ValueError, match="`name`: 'big' is not a grid"):
+        stored_grid("big", path=stored)
+    with pytest.raises(ValueError, match="`names`: 'big' is not a grid"):
+        compute_grids(stored, names=["big"])
+
+
+def test_command_line_writes_the_tables(grid_file):
+    code, err = run_in_process(["grids", str(grid_file), "--workers", "1", "--no-progress"])
+    assert (code, err) == (0, "")
+    assert (grid_file.parent / "small.csv.gz").is_file()
+    assert json.loads((grid_file.parent / "small.json").read_text())["rows"] == 6
+    code, err = run_in_process(["grids", str(grid_file), "--only", "big"])
+    assert code == 2 and "argument --only: 'big' is not a grid" in err
+    grid_file.write_text("[grids]\n")
+    code, err = run_in_process(["grids", str(grid_file)])
+    assert code == 2 and "argument GRIDS.toml:" in err
+
+
+def test_the_repository_tables_match_their_grid_file():
+    """Editing data/robustness/grids.toml without `make robustness-data` fails here, fast
+    (the chapter would recompute the grid, slowly, and say so)."""
+    path = data_path("robustness", "grids.toml")
+    for name, fields in load_grids(path).items():
+        about = json.loads((path.parent / f"{name}.json").read_text())
+        text = gzip.decompress((path.parent / f"{name}.csv.gz").read_bytes())
+        assert about["fields"] == fields, name
+        assert hashlib.sha256(text).hexdigest() == about["sha256"], name
+        axes = [len(fields.get(k, [0])) for k in ("sensor_noise", "sensor_dropout",
+                                                    "actuator_noise")]  # fmt: skip
+        conditions = len(fields["conditions"]) if "conditions" in fields else math.prod(axes)
+        cells = len(fields["envs"]) * len(fields["pairs"]) * len(fields.get("fou_scale", [1]))
+        cells *= conditions
+        assert about["rows"] == cells * fields["runs"], name
