@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 from formation.cli import main
-from formation.sweep import RESULT_COLUMNS, InProcessExecutor, load_sweep, run_sweep
+from formation.sweep import RESULT_COLUMNS, InProcessExecutor, load_sweep, run_chunk, run_sweep
 
 SWEEP = """
 [sweep]
@@ -117,9 +117,15 @@ def test_sweep_command_killed_then_rerun_gives_the_same_bytes(
     assert not list(out.rglob("*.tmp"))
 
 
-def test_sweep_command_interrupted_exits_130_with_one_line(sweep_file, tmp_path, reference):
+def test_sweep_command_interrupted_exits_130_with_one_line(tmp_path):
+    # A sweep far longer than the time from its first saved chunk to the interrupt (400
+    # chunks; the first lands after about a second, the rest would take tens of seconds), so
+    # that the interrupt always finds work left; the saved chunks are checked against the
+    # same chunks run in this process.
+    path = tmp_path / "long.toml"
+    path.write_text(SWEEP.replace("seeds = 2", "seeds = 100"))
     out = tmp_path / "ctrl-c"
-    proc = subprocess.Popen([sys.executable, "-m", "formation", "sweep", str(sweep_file),
+    proc = subprocess.Popen([sys.executable, "-m", "formation", "sweep", str(path),
                              "--out", str(out), "--workers", "2", "--no-progress"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     deadline = time.monotonic() + 120
@@ -127,19 +133,19 @@ def test_sweep_command_interrupted_exits_130_with_one_line(sweep_file, tmp_path,
         if list((out / "chunks").glob("*.csv")):
             break
         time.sleep(0.02)
-    if proc.poll() is not None:
-        pytest.skip("the sweep finished before it could be interrupted")
+    assert proc.poll() is None, "the sweep ended before it was interrupted"
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        pytest.skip("the sweep finished before the interrupt arrived")
     assert proc.returncode == 130, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("interrupted: ") and "rerun" in lines[0], err
-    # What was saved is complete: every file is the uninterrupted sweep's, byte for byte.
-    saved, expected = _files(out), _files(reference)
-    assert "results.csv" not in saved and saved.keys() < expected.keys()
-    assert all(expected[name] == data for name, data in saved.items())
+    # What was saved is complete: each chunk file is that chunk's rows, byte for byte.
+    sweep = load_sweep(path)
+    saved = {p.stem: p.read_text() for p in (out / "chunks").glob("*.csv")}
+    assert 1 <= len(saved) < len(sweep.chunks()) and not (out / "results.csv").exists()
+    for chunk in sweep.chunks():
+        if chunk.key in saved:
+            assert saved[chunk.key] == run_chunk(chunk).to_csv(index=False, lineterminator="\n")
     assert not list(out.rglob("*.tmp"))
 
 
