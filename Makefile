@@ -37,7 +37,7 @@ lint: $(STAMP)
 test: lint
 	MPLBACKEND=Agg $(BIN)/python -m pytest
 
-# Chapter 8's grids at 1,000 runs per cell (about 12 minutes on two cores), stored in
+# Chapter 8's grids at 1,000 runs per cell (about 16 minutes on two cores), stored in
 # data/robustness/. Rerun after a change that moves any simulated value: the chapter re-runs
 # part of every grid, and computes a grid itself (and warns) when its table is stale.
 robustness-data: $(STAMP)

@@ -1,13 +1,13 @@
 """Grids of the robustness study computed once, kept in ``data/``, and re-checked by fresh runs.
 
 Chapter 8's grids in the four Table 2 worlds have 1,000 runs per cell: 158,000 simulations,
-about fifteen minutes on two cores, three times the chapter's budget. They are computed
+about sixteen minutes on two cores, three times the chapter's budget. They are computed
 by ``python -m formation grids data/robustness/grids.toml`` (``make robustness-data``) and
 stored beside that file, one table per grid (``NAME.csv.gz``, floats written exactly) with
 its description (``NAME.json``: the grid's fields, the table's SHA-256, the versions that
 made it).
 
-A stored table is never taken on trust. :func:`stored_grid` reads it only if its fields equal
+A stored table is never taken on trust. :func:`stored_grids` reads it only if its fields equal
 the grid file's and its digest matches, then re-runs the first ``check_runs`` runs of every
 cell here and now with the current code and compares every column of every row, bit for bit
 (run ``i`` of a cell has the same seed, jittered world and start pose whatever the number of
@@ -27,6 +27,7 @@ default).
 import gzip
 import hashlib
 import io
+import itertools
 import json
 import platform
 import time
@@ -43,7 +44,7 @@ from formation.robustness import run_grid
 from formation.sim import SimConfig
 
 __all__ = ["GRID_FIELDS", "StaleGridWarning", "StoredGrid", "compute_grids", "load_grids",
-           "stored_grid"]  # fmt: skip
+           "stored_grid", "stored_grids"]  # fmt: skip
 
 #: The fields a grid may set (:func:`formation.robustness.run_grid`'s arguments, and ``t_max``).
 GRID_FIELDS = ("envs", "pairs", "runs", "n_worlds", "seed", "sensor_noise", "sensor_dropout",
@@ -54,6 +55,9 @@ _REQUIRED = ("envs", "pairs", "runs", "n_worlds")
 _LISTS = ("sensor_noise", "sensor_dropout", "actuator_noise", "fou_scale")
 _NUMBERS = ("leader_fails_at", "obstacle_px", "start_px", "heading_rad", "t_max")
 _INTEGERS = ("runs", "n_worlds", "seed")
+_CONDITION_FIELDS = ("sensor_noise", "sensor_dropout", "actuator_noise", "conditions")
+# The order of the rows compared by stored_grids: a cell's identity, then the run.
+_KEYS = ["env", "pair", "fou_scale", "sensor_noise", "sensor_dropout", "actuator_noise", "run"]
 
 
 class StaleGridWarning(UserWarning):
@@ -329,19 +333,54 @@ def _difference(stored, fresh) -> str:
     return ""
 
 
-def stored_grid(name, *, path=None, check_runs=100, executor=None, directory=None) -> StoredGrid:
-    """Return a grid's table: the stored one, re-checked by fresh runs, or a fresh one.
+def _conditions(spec) -> list[tuple]:
+    """A grid's noise cells, ``(sensor_noise, sensor_dropout, actuator_noise)``, in order."""
+    if "conditions" in spec:
+        return [tuple(c) for c in spec["conditions"]]
+    axes = ("sensor_noise", "sensor_dropout", "actuator_noise")
+    return list(itertools.product(*(spec.get(k, [0.0]) for k in axes)))
+
+
+def _sorted(table) -> pd.DataFrame:
+    return table.sort_values(_KEYS, kind="stable").reset_index(drop=True)
+
+
+def _fresh_runs(specs, check_runs, executor) -> dict[str, pd.DataFrame]:
+    """Runs ``0 .. check_runs - 1`` of every cell of the grids ``specs``, sorted by
+    :data:`_KEYS`. Grids that differ only in their noise cells run as one grid, in fewer and
+    fuller batches (a run's result does not depend on its batch)."""
+    groups = {}
+    for name, spec in specs.items():
+        rest = {k: v for k, v in spec.items() if k not in _CONDITION_FIELDS}
+        groups.setdefault(json.dumps(rest, sort_keys=True), []).append(name)
+    fresh = {}
+    for names in groups.values():
+        union = list(dict.fromkeys(c for n in names for c in _conditions(specs[n])))
+        rest = {k: v for k, v in specs[names[0]].items() if k not in _CONDITION_FIELDS}
+        table = _run({**rest, "conditions": union}, runs=check_runs, executor=executor)
+        cells = list(zip(table["sensor_noise"], table["sensor_dropout"], table["actuator_noise"],
+                         strict=True))  # fmt: skip
+        for name in names:
+            keep = set(_conditions(specs[name]))
+            fresh[name] = _sorted(table[[c in keep for c in cells]])
+    return fresh
+
+
+def stored_grids(names=None, *, path=None, check_runs=50, executor=None,
+                 directory=None) -> dict[str, StoredGrid]:  # fmt: skip
+    """Return grids' tables: the stored ones, re-checked by fresh runs, or fresh ones.
 
     Parameters
     ----------
-    name : str
-        The grid.
+    names : sequence of str, optional
+        The grids; every grid of the file by default.
     path : str or os.PathLike, optional
         The grid file (:func:`load_grids`); the repository's ``data/robustness/grids.toml``
         (chapter 8's grids) by default.
     check_runs : int
         Runs ``0 .. check_runs - 1`` of every cell are re-run and compared with the stored
-        rows, every column exactly; at most the grid's ``runs``.
+        rows, every column exactly; at most each grid's ``runs``. Grids that differ only in
+        their noise cells are re-run together.
     executor : concurrent.futures.Executor, optional
         Where the runs go (:func:`~formation.robustness.run_grid`).
     directory : str or os.PathLike, optional
@@ -349,37 +388,50 @@ def stored_grid(name, *, path=None, check_runs=100, executor=None, directory=Non
 
     Returns
     -------
-    StoredGrid
-        The table and where it came from. When the stored table is missing, altered, made
-        for other fields, or differs from the fresh runs in any value, the whole grid is run
-        here (a :class:`StaleGridWarning` says why; ``python -m formation grids`` refreshes
-        the stored tables).
+    dict of str to StoredGrid
+        Each grid's table and where it came from. When a stored table is missing, altered,
+        made for other fields, or differs from the fresh runs in any value, that whole grid
+        is run here (a :class:`StaleGridWarning` says why; ``python -m formation grids``
+        refreshes the stored tables).
 
     Raises
     ------
     ValueError
-        For a malformed grid file, an unknown ``name``, or ``check_runs`` not in
-        ``1 .. runs``.
+        For a malformed grid file, an unknown name, or ``check_runs`` not in ``1 .. runs``.
     """
     path = data_path("robustness", "grids.toml") if path is None else path
     grids = load_grids(path)
-    if name not in grids:
-        raise ValueError(f"`name`: {name!r} is not a grid of {path} (its grids: "
-                         f"{', '.join(grids)})")  # fmt: skip
-    spec = grids[name]
+    names = list(grids) if names is None else list(names)
+    for name in names:
+        if name not in grids:
+            raise ValueError(f"`names`: {name!r} is not a grid of {path} (its grids: "
+                             f"{', '.join(grids)})")  # fmt: skip
+    most = min(grids[n]["runs"] for n in names)
     if isinstance(check_runs, bool) or not isinstance(check_runs, int) or not (
-            1 <= check_runs <= spec["runs"]):  # fmt: skip
-        raise ValueError(f"`check_runs` must be an integer in 1..{spec['runs']} (the grid's "
-                         f"runs), got {check_runs!r}")  # fmt: skip
-    table, reason = _read(Path(path).parent if directory is None else directory, name, spec)
-    if table is not None:
-        fresh = _run(spec, runs=check_runs, executor=executor)
-        part = table[table["run"] < check_runs].reset_index(drop=True)
-        diff = _difference(part, fresh)
-        if not diff:
-            return StoredGrid(name, table, stored=True, checked=len(fresh))
-        reason = f"the stored table is stale: {diff}"
-    warnings.warn(f"grid {name!r}: {reason}; computing it here (`python -m formation grids "
-                  f"{path}` refreshes the stored tables)",
-                  StaleGridWarning, stacklevel=2)  # fmt: skip
-    return StoredGrid(name, _run(spec, executor=executor), stored=False, checked=0, reason=reason)
+            1 <= check_runs <= most):  # fmt: skip
+        raise ValueError(f"`check_runs` must be an integer in 1..{most} (the grids' runs), "
+                         f"got {check_runs!r}")  # fmt: skip
+    directory = Path(path).parent if directory is None else directory
+    read = {n: _read(directory, n, grids[n]) for n in names}
+    fresh = _fresh_runs({n: grids[n] for n in names if read[n][0] is not None}, check_runs,
+                        executor)  # fmt: skip
+    out = {}
+    for name in names:
+        table, reason = read[name]
+        if table is not None:
+            diff = _difference(_sorted(table[table["run"] < check_runs]), fresh[name])
+            if not diff:
+                out[name] = StoredGrid(name, table, stored=True, checked=len(fresh[name]))
+                continue
+            reason = f"the stored table is stale: {diff}"
+        warnings.warn(f"grid {name!r}: {reason}; computing it here (`python -m formation "
+                      f"grids {path}` refreshes the stored tables)",
+                      StaleGridWarning, stacklevel=2)  # fmt: skip
+        out[name] = StoredGrid(name, _run(grids[name], executor=executor), stored=False,
+                               checked=0, reason=reason)  # fmt: skip
+    return out
+
+
+def stored_grid(name, **kwargs) -> StoredGrid:
+    """Return one grid's table: :func:`stored_grids` for ``[name]`` (the same arguments)."""
+    return stored_grids([name], **kwargs)[name]

@@ -12,7 +12,13 @@ import pytest
 
 from formation._data import data_path
 from formation.cli import run_in_process
-from formation.stored import StaleGridWarning, compute_grids, load_grids, stored_grid
+from formation.stored import (
+    StaleGridWarning,
+    compute_grids,
+    load_grids,
+    stored_grid,
+    stored_grids,
+)
 
 GRID = """
 [defaults]
@@ -48,9 +54,9 @@ def _fresh(path, runs=None):
         return stored_grid("small", path=path, check_runs=1).table
 
 
-def _rewrite(path, change, *, digest=True):
-    """Apply ``change`` to the stored table; update its digest if ``digest``."""
-    data, meta = path.parent / "small.csv.gz", path.parent / "small.json"
+def _rewrite(path, change, *, digest=True, name="small"):
+    """Apply ``change`` to a stored table; update its digest if ``digest``."""
+    data, meta = path.parent / f"{name}.csv.gz", path.parent / f"{name}.json"
     table = pd.read_csv(data, keep_default_na=False,
                         na_values=[""])  # fmt: skip
     change(table)
@@ -106,6 +112,25 @@ def test_other_fields_or_no_table_mean_recompute(stored):
         stored_grid("small", path=stored, check_runs=1, directory=stored.parent / "elsewhere")
 
 
+def test_grids_that_share_worlds_and_pairs_are_checked_together(grid_file):
+    grid_file.write_text(GRID + "\n[grids.faults]\nruns = 2\nconditions = [[0.0, 0.2, 0.0], "
+                                "[5.0, 0.0, 0.0]]\n")  # fmt: skip
+    compute_grids(grid_file, progress=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StaleGridWarning)
+        got = stored_grids(path=grid_file, check_runs=2)
+    assert [g.checked for g in got.values()] == [4, 4]  # (0, 5 px) and (dropout, 5 px) by 2
+
+    def nudge(table):  # the cell (dropout 0.2) that only the second grid has
+        table.loc[table["sensor_dropout"] > 0, "path_length_px"] += 1e-9
+
+    _rewrite(grid_file, nudge, name="faults")
+    with pytest.warns(StaleGridWarning, match=r"'faults'.*'path_length_px' of the run .*"
+                                              r"sensor_dropout=0\.2"):  # fmt: skip
+        got = stored_grids(path=grid_file, check_runs=2)
+    assert got["small"].stored and not got["faults"].stored
+
+
 @pytest.mark.parametrize(
     ("text", "field"),
     [
@@ -136,7 +161,7 @@ def test_a_malformed_grid_file_names_the_file_and_field(tmp_path, text, field):
 def test_bad_arguments_are_named(stored):
     with pytest.raises(ValueError, match=r"`check_runs` must be an integer in 1\.\.3"):
         stored_grid("small", path=stored, check_runs=4)
-    with pytest.raises(ValueError, match="`name`: 'big' is not a grid"):
+    with pytest.raises(ValueError, match="`names`: 'big' is not a grid"):
         stored_grid("big", path=stored)
     with pytest.raises(ValueError, match="`names`: 'big' is not a grid"):
         compute_grids(stored, names=["big"])
