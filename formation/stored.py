@@ -255,7 +255,7 @@ def _store(out, name, spec, table, *, seconds, made_by) -> list[Path]:
 
 @dataclass(frozen=True)
 class StoredGrid:
-    """A grid's table as :func:`stored_grid` returns it.
+    """A grid's table as :func:`stored_grids` returns it.
 
     Attributes
     ----------
@@ -308,9 +308,12 @@ def _read(directory, name, spec) -> tuple[pd.DataFrame | None, str]:
         return None, f"{data} does not match the SHA-256 in {meta.name} (altered?)"
     table = pd.read_csv(io.StringIO(text), keep_default_na=False, na_values=[""])  # exact
     columns = about.get("columns", {})
-    if list(table.columns) != list(columns):
+    if not isinstance(columns, dict) or list(table.columns) != list(columns):
         return None, f"{data}: its columns differ from those in {meta.name}"
-    return table.astype(columns), ""
+    try:
+        return table.astype(columns), ""
+    except (TypeError, ValueError) as err:
+        return None, f"{data}: its values do not fit the dtypes in {meta.name} ({err})"
 
 
 def _difference(stored, fresh) -> str:

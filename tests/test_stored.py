@@ -103,6 +103,15 @@ def test_an_altered_file_is_caught_by_its_digest(stored):
     assert not got.stored
 
 
+def test_a_description_that_does_not_fit_its_table_means_recompute(stored):
+    meta = stored.parent / "small.json"
+    about = json.loads(meta.read_text())
+    meta.write_text(json.dumps({**about, "columns": {**about["columns"], "outcome": "int64"}}))
+    with pytest.warns(StaleGridWarning, match="do not fit the dtypes"):
+        got = stored_grid("small", path=stored, check_runs=1)
+    assert not got.stored and got.table["outcome"].dtype != "int64"
+
+
 def test_other_fields_or_no_table_mean_recompute(stored):
     stored.write_text(GRID.replace("runs = 3", "runs = 4"))
     with pytest.warns(StaleGridWarning, match=r"other fields of the grid \(runs\)"):
