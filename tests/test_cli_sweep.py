@@ -117,6 +117,10 @@ def test_sweep_command_killed_then_rerun_gives_the_same_bytes(
     assert not list(out.rglob("*.tmp"))
 
 
+def _default_sigint():
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sweep_command_interrupted_exits_130_with_one_line(tmp_path):
     # A sweep far longer than the time from its first saved chunk to the interrupt (400
     # chunks; the first lands after about a second, the rest would take tens of seconds), so
@@ -125,9 +129,13 @@ def test_sweep_command_interrupted_exits_130_with_one_line(tmp_path):
     path = tmp_path / "long.toml"
     path.write_text(SWEEP.replace("seeds = 2", "seeds = 100"))
     out = tmp_path / "ctrl-c"
+    # SIGINT back to its default in the child: a job started in the background by a
+    # non-interactive shell (nohup ... &, some CI runners) ignores it, and Python then never
+    # turns it into KeyboardInterrupt.
     proc = subprocess.Popen([sys.executable, "-m", "formation", "sweep", str(path),
                              "--out", str(out), "--workers", "2", "--no-progress"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)  # fmt: skip
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         if list((out / "chunks").glob("*.csv")):
