@@ -193,6 +193,18 @@ def _files(directory, name) -> tuple[Path, Path]:
     return directory / f"{name}.csv.gz", directory / f"{name}.json"
 
 
+def _named(path, names) -> tuple[dict[str, dict], list[str]]:
+    """A grid file's grids (:func:`load_grids`) and the ``names`` asked for (all if None),
+    each checked to be one of them."""
+    grids = load_grids(path)
+    names = list(grids) if names is None else list(names)
+    for name in names:
+        if name not in grids:
+            raise ValueError(f"`names`: {name!r} is not a grid of {path} "
+                             f"(its grids: {', '.join(grids)})")  # fmt: skip
+    return grids, names
+
+
 def compute_grids(path, *, names=None, out=None, executor=None, progress=True) -> list[Path]:
     """Run a grid file's grids in full and store their tables.
 
@@ -220,12 +232,7 @@ def compute_grids(path, *, names=None, out=None, executor=None, progress=True) -
     ValueError
         For a malformed grid file, or an unknown name in ``names``.
     """
-    grids = load_grids(path)
-    names = list(grids) if names is None else list(names)
-    for name in names:
-        if name not in grids:
-            raise ValueError(f"`names`: {name!r} is not a grid of {path} "
-                             f"(its grids: {', '.join(grids)})")  # fmt: skip
+    grids, names = _named(path, names)
     out = Path(path).parent if out is None else Path(out)
     written = []
     for name in names:
@@ -403,12 +410,7 @@ def stored_grids(names=None, *, path=None, check_runs=50, executor=None,
         For a malformed grid file, an unknown name, or ``check_runs`` not in ``1 .. runs``.
     """
     path = data_path("robustness", "grids.toml") if path is None else path
-    grids = load_grids(path)
-    names = list(grids) if names is None else list(names)
-    for name in names:
-        if name not in grids:
-            raise ValueError(f"`names`: {name!r} is not a grid of {path} (its grids: "
-                             f"{', '.join(grids)})")  # fmt: skip
+    grids, names = _named(path, names)
     most = min(grids[n]["runs"] for n in names)
     if isinstance(check_runs, bool) or not isinstance(check_runs, int) or not (
             1 <= check_runs <= most):  # fmt: skip
