@@ -24,6 +24,8 @@ compiles for a few seconds; later processes load it in well under a second).
 import numpy as np
 from numba import njit
 
+from formation.numerics import cos_, hypot_, sin_
+
 _INF32 = np.float32(np.inf)
 
 
@@ -240,7 +242,7 @@ def leader_echo(px, py, theta, lx, ly, visible, rays, beam_rays, radius, out):
         d2 = rel_x * rel_x + rel_y * rel_y
         for u in range(rays.shape[0]):
             a = theta[i] + rays[u]
-            along = rel_x * np.cos(a) + rel_y * np.sin(a)
+            along = rel_x * cos_(a) + rel_y * sin_(a)
             miss2 = d2 - along * along
             h = along - np.sqrt(r2 - miss2)
             if miss2 <= r2 and along > 0 and visible[i]:
@@ -274,7 +276,7 @@ def distance(px, py, cols, xmin, xmax, ymin, ymax, ax, ay, ex, ey, cx, cy, cr, o
     for k in range(cx.shape[0]):
         for j in range(m):
             w = 0 if shared else cols[j]
-            v = abs(np.hypot(cx[k, w] - px[j], cy[k, w] - py[j]) - cr[k, w])
+            v = abs(hypot_(cx[k, w] - px[j], cy[k, w] - py[j]) - cr[k, w])
             if v < out[j]:
                 out[j] = v
     for k in range(ax.shape[0]):
@@ -288,6 +290,6 @@ def distance(px, py, cols, xmin, xmax, ymin, ymax, ax, ay, ex, ey, cx, cy, cr, o
                 s = 0.0
             elif s > 1.0:
                 s = 1.0
-            v = np.hypot(rx - s * exk, ry - s * eyk)
+            v = hypot_(rx - s * exk, ry - s * eyk)
             if v < out[j]:
                 out[j] = v

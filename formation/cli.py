@@ -257,7 +257,7 @@ def _run(args, parser) -> int:
     except OSError as err:
         parser.error(f"argument --out: cannot write to {str(out)!r}: {err.strerror or err}")
     s = scenario.summary()
-    print(f"{args.runs} run(s) of {env}: {int(s.success.sum())} reached the target; "
+    print(f"{args.runs} run(s) of {env}: {int(s.arrived.sum())} reached the target; "
           f"wrote {out / 'summary.csv'}")  # fmt: skip
     return 0
 

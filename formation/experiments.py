@@ -44,8 +44,8 @@ __all__ = [
 
 #: Summary columns, in order (see :meth:`Scenario.summary`).
 SUMMARY_COLUMNS = (
-    "run", "seed", "env", "leader", "follower", "success", "outcome", "time_to_target_s",
-    "steps", "data_total", "collisions", "robot_collisions", "min_clearance_px",
+    "run", "seed", "env", "leader", "follower", "arrived", "arrived_clean", "outcome",
+    "time_to_target_s", "steps", "data_total", "collisions", "robot_collisions", "min_clearance_px",
     "formation_rmse_px", "path_length_px", "max_abs_omega_rpm", "omega_total_variation_rpm",
     "omega_rate_rms_rad_s2", "leader_failed", "takeover_time_s", "nonfinite_commands",
 )  # fmt: skip
@@ -230,7 +230,7 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     Examples
     --------
     >>> sc = run_scenario("open", leader="it2", follower="it2", seeds=[0])
-    >>> sc.summary()[["env", "success", "collisions"]].values.tolist()
+    >>> sc.summary()[["env", "arrived", "collisions"]].values.tolist()
     [['open', True, 0]]
     >>> sc = run_scenario(["open", "open"], leader="it2", follower="it2", seeds=[0, 1],
     ...                   config=SimConfig(t_max=1.0), record=False)
@@ -483,7 +483,7 @@ def run_table(summary, robots) -> pd.DataFrame:
 
 
 def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:
-    """Return success and collision rates of a batch of runs, per group.
+    """Return arrival and collision rates of a batch of runs, per group.
 
     Parameters
     ----------
@@ -497,8 +497,9 @@ def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:
     -------
     pandas.DataFrame
         One row per group, sorted as the groups first appear: the ``by`` columns, then
-        ``n`` (runs), ``success_rate`` (the current leader reached the target),
-        ``clean_success_rate`` (it did and no robot collided), ``collision_rate`` (runs in
+        ``n`` (runs), ``arrived_rate`` (the current leader reached the target, after a
+        take-over too),
+        ``arrived_clean_rate`` (it did and no robot collided), ``collision_rate`` (runs in
         which at least one robot collided with the world or a robot) and
         ``leader_crash_rate`` (runs in which a leader crashed or failed).
 
@@ -510,13 +511,13 @@ def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:
     Examples
     --------
     >>> rows = pd.DataFrame({"env": ["oval~jitter", "oval~jitter", "open"],
-    ...                      "success": [True, False, True], "collisions": [0, 2, 0],
+    ...                      "arrived": [True, False, True], "collisions": [0, 2, 0],
     ...                      "leader_failed": [False, True, False]})
     >>> outcome_rates(rows, by=["env"]).values.tolist()
     [['oval', 2, 0.5, 0.5, 0.5, 0.5], ['open', 1, 1.0, 1.0, 0.0, 0.0]]
     """
     by = list(by)
-    needed = [*by, "success", "collisions", "leader_failed"]
+    needed = [*by, "arrived", "collisions", "leader_failed"]
     missing = [c for c in needed if c not in summary.columns]
     if missing:
         raise ValueError(f"`summary` lacks the columns {missing}")
@@ -527,15 +528,15 @@ def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:
         s["env"] = s["env"].astype(str).str.split("~").str[0]
     collided = s["collisions"].to_numpy() > 0
     s = s.assign(
-        _success=s["success"].astype(float),
-        _clean=(s["success"].to_numpy(dtype=bool) & ~collided).astype(float),
+        _success=s["arrived"].astype(float),
+        _clean=(s["arrived"].to_numpy(dtype=bool) & ~collided).astype(float),
         _collided=collided.astype(float),
         _crash=s["leader_failed"].astype(float),
     )
     out = s.groupby(by, sort=False).agg(
         n=("_success", "size"),
-        success_rate=("_success", "mean"),
-        clean_success_rate=("_clean", "mean"),
+        arrived_rate=("_success", "mean"),
+        arrived_clean_rate=("_clean", "mean"),
         collision_rate=("_collided", "mean"),
         leader_crash_rate=("_crash", "mean"),
     )
@@ -568,14 +569,14 @@ def outcome_agreement(a, b, *, by="env") -> pd.DataFrame:
 
     Examples
     --------
-    >>> a = pd.DataFrame({"env": ["x", "x", "y"], "success": [True, False, True],
+    >>> a = pd.DataFrame({"env": ["x", "x", "y"], "arrived": [True, False, True],
     ...                   "collisions": [0, 2, 0]})
     >>> b = a.assign(collisions=[1, 2, 0])
     >>> outcome_agreement(a, b).values.tolist()
     [['x', 2, 1.0, 0.5], ['y', 1, 1.0, 1.0]]
     """
     for name, s in (("a", a), ("b", b)):
-        missing = [c for c in (by, "success", "collisions") if c not in s.columns]
+        missing = [c for c in (by, "arrived", "collisions") if c not in s.columns]
         if missing:
             raise ValueError(f"`{name}` lacks the columns {missing}")
     group = a[by].astype(str).str.split("~").str[0].to_numpy()
@@ -585,7 +586,7 @@ def outcome_agreement(a, b, *, by="env") -> pd.DataFrame:
             f"`a` and `b` must hold the same worlds in the same order, got {len(a)} and "
             f"{len(b)} rows"
         )
-    same_success = a["success"].to_numpy(dtype=bool) == b["success"].to_numpy(dtype=bool)
+    same_success = a["arrived"].to_numpy(dtype=bool) == b["arrived"].to_numpy(dtype=bool)
     same_crash = (a["collisions"].to_numpy() > 0) == (b["collisions"].to_numpy() > 0)
     frame = pd.DataFrame({
         by: group, "_s": same_success.astype(float),
@@ -624,7 +625,7 @@ def run_events(scenario, run=0) -> pd.DataFrame:
     --------
     >>> sc = run_scenario("open", leader="it2", follower="it2")
     >>> run_events(sc).round(1).values.tolist()
-    [[50.4, '-', 'success', '']]
+    [[50.4, '-', 'arrived', '']]
     """
     n_runs, n_robots = len(scenario.result.steps), scenario.result.roles.shape[-1]
     if not (isinstance(run, int | np.integer) and 0 <= run < n_runs):

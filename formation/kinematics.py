@@ -29,6 +29,8 @@ References
 
 import numpy as np
 
+from formation import numerics
+
 __all__ = [
     "desired_follower_pose",
     "dok_control",
@@ -101,7 +103,7 @@ def _broadcast(arrays):
 
 def _unit(angle):
     """The unit vectors ``e(angle) = (cos, sin)`` on a new last axis."""
-    return np.stack([np.cos(angle), np.sin(angle)], axis=-1)
+    return np.stack([numerics.cos(angle), numerics.sin(angle)], axis=-1)
 
 
 # --- one robot: Eqs 1-4 ---------------------------------------------------------------------
@@ -177,7 +179,7 @@ def unicycle_velocity(pose, *, v, omega):
     pose = _pose("pose", pose)
     v, omega = _finite("v", v), _finite("omega", omega)
     theta, v, omega = _broadcast({"pose": pose[..., 2], "v": v, "omega": omega})
-    return np.stack([v * np.cos(theta), v * np.sin(theta), omega], axis=-1)
+    return np.stack([v * numerics.cos(theta), v * numerics.sin(theta), omega], axis=-1)
 
 
 def unicycle_step(pose, *, v, omega, dt):
@@ -236,10 +238,14 @@ def _unicycle_step(pose, v, omega, dt):
     """:func:`unicycle_step` on float arrays already checked (the simulator's hot loop)."""
     x, y, theta = pose[..., 0], pose[..., 1], pose[..., 2]
     half_turn = 0.5 * omega * dt
-    chord = v * dt * np.sinc(half_turn / np.pi)  # np.sinc(u) = sin(pi u) / (pi u)
+    chord = v * dt * numerics.sinc(half_turn / np.pi)  # numerics.sinc(u) = sin(pi u) / (pi u)
     heading = theta + half_turn
     return np.stack(
-        [x + chord * np.cos(heading), y + chord * np.sin(heading), _wrap(theta + omega * dt)],
+        [
+            x + chord * numerics.cos(heading),
+            y + chord * numerics.sin(heading),
+            _wrap(theta + omega * dt),
+        ],
         axis=-1,
     )
 
@@ -331,7 +337,7 @@ def offset_point_velocity(pose, *, v, omega, b):
     v, omega = _finite("v", v), _finite("omega", omega)
     b = _at_least("b", _finite("b", b), 0.0, strict=False)
     theta, v, omega, b = _broadcast({"pose": pose[..., 2], "v": v, "omega": omega, "b": b})
-    c, s = np.cos(theta), np.sin(theta)
+    c, s = numerics.cos(theta), numerics.sin(theta)
     return np.stack([v * c - b * omega * s, v * s + b * omega * c], axis=-1)
 
 
@@ -392,8 +398,8 @@ def _separation_bearing(leader_pose, follower_pose, b):
     """:func:`separation_bearing` of float arrays already checked (no validation)."""
     # (-a_mnx, -a_mny): from the leader's centre to the follower's offset point.
     d = -_relative_offset(leader_pose, follower_pose, b)
-    a = np.hypot(d[..., 0], d[..., 1])
-    phi = _wrap(np.arctan2(d[..., 1], d[..., 0]) - leader_pose[..., 2])
+    a = numerics.hypot(d[..., 0], d[..., 1])
+    phi = _wrap(numerics.arctan2(d[..., 1], d[..., 0]) - leader_pose[..., 2])
     return a, phi
 
 
@@ -623,7 +629,7 @@ def relative_offset_rate(*, theta_m, theta_n, v_m, v_n, w_n, b):
     return (
         v_m[..., None] * _unit(theta_m)
         - v_n[..., None] * _unit(theta_n)
-        + (b * w_n)[..., None] * np.stack([np.sin(theta_n), -np.cos(theta_n)], axis=-1)
+        + (b * w_n)[..., None] * np.stack([numerics.sin(theta_n), -numerics.cos(theta_n)], axis=-1)
     )
 
 
@@ -706,9 +712,9 @@ def formation_rates(*, a, phi, theta_m, theta_n, v_m, w_m, v_n, w_n, b):
         }
     )
     beta = phi + theta_m - theta_n
-    cos_beta, sin_beta = np.cos(beta), np.sin(beta)
-    a_dot = -v_m * np.cos(phi) + v_n * cos_beta + b * w_n * sin_beta  # Eq. 12
-    phi_dot = (v_m * np.sin(phi) - v_n * sin_beta + b * w_n * cos_beta) / a - w_m  # Eq. 13
+    cos_beta, sin_beta = numerics.cos(beta), numerics.sin(beta)
+    a_dot = -v_m * numerics.cos(phi) + v_n * cos_beta + b * w_n * sin_beta  # Eq. 12
+    phi_dot = (v_m * numerics.sin(phi) - v_n * sin_beta + b * w_n * cos_beta) / a - w_m  # Eq. 13
     theta_n_dot = np.array(w_n)  # Eq. 14 (a copy of the broadcast view)
     return a_dot, phi_dot, theta_n_dot
 
@@ -879,9 +885,9 @@ def dok_control(*, a, phi, theta_m, theta_n, v_m, w_m, a_d, phi_d, b, k_a, k_phi
         }
     )
     beta = phi + theta_m - theta_n
-    r1 = k_a * (a_d - a) + v_m * np.cos(phi)
-    r2 = a * (k_phi * wrap_angle(phi_d - phi) + w_m) - v_m * np.sin(phi)
-    cos_beta, sin_beta = np.cos(beta), np.sin(beta)
+    r1 = k_a * (a_d - a) + v_m * numerics.cos(phi)
+    r2 = a * (k_phi * wrap_angle(phi_d - phi) + w_m) - v_m * numerics.sin(phi)
+    cos_beta, sin_beta = numerics.cos(beta), numerics.sin(beta)
     return r1 * cos_beta - r2 * sin_beta, (r1 * sin_beta + r2 * cos_beta) / b
 
 

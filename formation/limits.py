@@ -1,16 +1,24 @@
-"""The package's limits: the inputs it refuses and the faults it survives, as tables.
+"""The package's limits: the inputs it refuses, the faults it survives, what it reproduces.
 
 :func:`refused_inputs` calls the public API with a catalogue of bad inputs, one per kind of
 mistake, and tabulates the error each gets; :func:`survived_faults` runs the paper's
-formation under each fault of :mod:`formation.faults` and tabulates what the summary says.
-Both feed the book's "Limits and failure modes" chapter; the tests check that every refusal
-names its culprit and that every faulted run stays sound.
+formation under each fault of :mod:`formation.faults` and tabulates what the summary says;
+:func:`cpu_emulations` and :func:`start_sensitivity` give the evidence behind the
+reproducibility contract (:mod:`formation.numerics`). They feed the book's "Limits and
+failure modes" chapter; the tests check that every refusal names its culprit and that every
+faulted run stays sound.
 """
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["refused_inputs", "survived_faults"]
+__all__ = [
+    "EMULATED_CPUS",
+    "cpu_emulations",
+    "refused_inputs",
+    "start_sensitivity",
+    "survived_faults",
+]
 
 
 def _box(**extra):
@@ -224,7 +232,7 @@ def survived_faults(*, env="four-obstacles", seed=0, t_max=130.0) -> pd.DataFram
             finite = all(np.isfinite(a[:, r]).all() for a in (res.poses, res.velocity,
                                                               res.ranges))  # fmt: skip
             rows.append({
-                "scenario": label, "outcome": s.outcome[r], "reached": bool(s.success[r]),
+                "scenario": label, "outcome": s.outcome[r], "reached": bool(s.arrived[r]),
                 "collisions": int(s.collisions[r]),
                 "faults_injected": int(s.faults_injected[r]),
                 "nonfinite_readings": int(s.nonfinite_readings[r]),
@@ -234,3 +242,145 @@ def survived_faults(*, env="four-obstacles", seed=0, t_max=130.0) -> pd.DataFram
                 "sound": bool(finite and gap[r] >= -1e-6),
             })  # fmt: skip
     return pd.DataFrame(rows)
+
+
+# --- the reproducibility contract ----------------------------------------------------------
+
+#: Emulated CPUs (environment variables read by numpy, OpenBLAS and glibc at start-up): numpy's
+#: baseline kernels (no AVX2/FMA3), OpenBLAS's Sandybridge kernels (no FMA), and glibc's
+#: non-FMA variants of its libm.
+EMULATED_CPUS = {
+    "this machine": {},
+    "numpy without AVX2/FMA3": {"NPY_DISABLE_CPU_FEATURES": "X86_V3"},
+    "OpenBLAS Sandybridge kernels": {"OPENBLAS_CORETYPE": "Sandybridge"},
+    "glibc libm without FMA": {"GLIBC_TUNABLES": "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX"},
+}
+
+_FINGERPRINT = """\
+import hashlib, json
+import numpy as np
+from formation import numerics
+from formation.experiments import run_scenario
+from formation.sim import SimConfig
+
+def digest(a):
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()[:12]
+
+x = np.random.default_rng(0).uniform(-4.0, 4.0, 200_000)
+a = np.random.default_rng(1).normal(size=(37, 16))
+b = np.random.default_rng(2).normal(size=(16, 24))
+run = run_scenario("six-obstacles", leader="pid", follower="pid", config=SimConfig(t_max=60.0))
+print(json.dumps({
+    "np.sin": digest(np.sin(x)), "numerics.sin": digest(numerics.sin(x)),
+    "a @ b, rows 5-16": digest((a[5:17] @ b)[0]), "numerics.matmul, rows 5-16":
+        digest(numerics.matmul(a[5:17], b)[0]),
+    "PID run (six obstacles, 60 s)": digest(run.result.poses),
+}))
+"""
+
+
+def cpu_emulations(settings=None) -> pd.DataFrame:
+    """Compute a fingerprint of CPU-sensitive results in fresh processes under emulated CPUs.
+
+    Parameters
+    ----------
+    settings : dict of str to dict, optional
+        Name to environment variables; :data:`EMULATED_CPUS` by default.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per setting, one column per result (a 12-hex-digit SHA-256 prefix): numpy's
+        ``np.sin`` and this package's :func:`formation.numerics.sin` on 200,000 angles;
+        row 5 of a BLAS product computed in a block of 12 rows and the same row by
+        :func:`formation.numerics.matmul`; the poses of a 60 s PID formation run, whose
+        saturating turn rate makes one ulp anywhere visible.
+
+    Notes
+    -----
+    The first setting should be the machine as it is; the others emulate CPUs that round
+    differently. Each setting costs a fresh process (a few seconds).
+    """
+    import json
+    import os
+    import subprocess
+    import sys
+
+    settings = EMULATED_CPUS if settings is None else settings
+    rows = []
+    for name, env in settings.items():
+        clean = {k: v for k, v in os.environ.items()
+                 if not k.startswith(("NPY_", "OPENBLAS_", "GLIBC_"))}  # fmt: skip
+        proc = subprocess.run([sys.executable, "-c", _FINGERPRINT], capture_output=True,
+                              text=True, env={**clean, **env}, timeout=600)  # fmt: skip
+        if proc.returncode != 0:
+            raise RuntimeError(f"the fingerprint failed under {name!r}: {proc.stderr[-500:]}")
+        rows.append({"setting": name, **json.loads(proc.stdout.strip().splitlines()[-1])})
+    table = pd.DataFrame(rows).set_index("setting")
+    return table
+
+
+def start_sensitivity(env, *, leader, follower, n=10, ulps=1, t_max=None) -> pd.DataFrame:
+    """Run one scenario ``n`` times from starts that differ by a few ulps: how chaotic it is.
+
+    Parameters
+    ----------
+    env : str
+        A world name.
+    leader, follower : str
+        Controller kinds (:func:`formation.controllers.make_controllers`).
+    n : int
+        Runs, >= 2: run ``k`` starts with the leader's ``x`` moved ``k * ulps`` ulps up
+        (run 0 is the world's own start).
+    ulps : int
+        Step between starts, in units in the last place of ``x``, >= 1.
+    t_max : float, optional
+        Horizon, s; the simulator's default when omitted.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run: ``nudge_ulps``, ``outcome``, ``steps``, ``collisions``,
+        ``diverged_s`` (the first time any robot is more than 1 px from where it is in run 0,
+        NaN if never) and ``max_gap_px`` (the largest such distance over the run).
+
+    Raises
+    ------
+    ValueError
+        If ``n < 2`` or ``ulps < 1``.
+
+    Notes
+    -----
+    One ulp of a start pose is the size of the difference between two CPUs' roundings of one
+    operation. A scenario whose outcome changes across these runs is chaotic: a single run of
+    it is not a reproducible figure on another CPU or with another version of the code, and
+    what reproduces is its distribution over seeds.
+    """
+    from formation.experiments import run_scenario
+    from formation.sim import SimConfig
+    from formation.world import load_world
+
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise ValueError(f"`n` must be an integer >= 2, got {n!r}")
+    if isinstance(ulps, bool) or not isinstance(ulps, int) or ulps < 1:
+        raise ValueError(f"`ulps` must be an integer >= 1, got {ulps!r}")
+    start = np.asarray(load_world(env).start, dtype=float)
+    starts = np.tile(start, (n, 1))
+    for k in range(1, n):
+        x = starts[k - 1, 0]
+        for _ in range(ulps):
+            x = np.nextafter(x, np.inf)
+        starts[k, 0] = x
+    config = None if t_max is None else SimConfig(t_max=t_max)
+    sc = run_scenario(env, leader=leader, follower=follower, seeds=[0] * n, config=config,
+                      leader_starts=starts)  # fmt: skip
+    s = sc.summary()
+    poses = sc.result.poses[..., :2]  # (T + 1, R, N, 2); ended runs repeat their last pose
+    d = poses - poses[:, :1]
+    gap = np.sqrt((d * d).sum(axis=-1)).max(axis=-1)  # (T + 1, R): the farthest robot
+    over = gap > 1.0
+    first = np.where(over.any(axis=0), over.argmax(axis=0) * sc.result.dt, np.nan)
+    return pd.DataFrame({
+        "nudge_ulps": np.arange(n) * ulps, "outcome": s["outcome"], "steps": s["steps"],
+        "collisions": s["collisions"], "diverged_s": first, "max_gap_px": gap.max(axis=0),
+    })  # fmt: skip

@@ -56,7 +56,7 @@ import numpy as np
 import pandas as pd
 from scipy.spatial.distance import directed_hausdorff
 
-from formation import constants
+from formation import constants, numerics
 from formation._data import data_path
 from formation.kinematics import desired_follower_pose, offset_point, wrap_angle
 from formation.sensors import SensorModel
@@ -161,7 +161,8 @@ def turn_rate_statistics(omega, active, *, dt):
     step = np.diff(omega, axis=0)
     n = active.sum(axis=0)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rate_rms = np.sqrt(np.where(active, (step / dt) ** 2, 0.0).sum(axis=0) / n)
+        rate = step / dt
+        rate_rms = np.sqrt(np.where(active, rate * rate, 0.0).sum(axis=0) / n)
     return {
         "max_abs": np.where(active, np.abs(omega[1:]), 0.0).max(axis=0),
         "total_variation": np.where(active, np.abs(step), 0.0).sum(axis=0),
@@ -218,7 +219,7 @@ def formation_error(poses, leader_index, *, a_d, phi_d, b):
     a_d, phi_d, b = (np.broadcast_to(np.asarray(x, dtype=float), (n,)) for x in (a_d, phi_d, b))
     leader = np.take_along_axis(poses, np.maximum(index, 0)[..., None], axis=-2)
     desired = offset_point(desired_follower_pose(leader, a_d=a_d, phi_d=phi_d, b=b), b=b)
-    error = np.hypot(*np.moveaxis(offset_point(poses, b=b) - desired, -1, 0))
+    error = numerics.hypot(*np.moveaxis(offset_point(poses, b=b) - desired, -1, 0))
     return np.where(index >= 0, error, np.nan)
 
 
@@ -362,7 +363,7 @@ def robot_summary(result, formation, *, cycle_band_rad_s=0.05):
                             phi_d=formation.phi_d, b=formation.b)  # fmt: skip
     keep = intact[..., None] & np.isfinite(error)
     with np.errstate(invalid="ignore", divide="ignore"):
-        rmse = np.sqrt(np.where(keep, error**2, 0.0).sum(axis=0) / keep.sum(axis=0))
+        rmse = np.sqrt(np.where(keep, error * error, 0.0).sum(axis=0) / keep.sum(axis=0))
     omega = np.where(np.concatenate([alive[:1], active]), result.velocity[..., 1], np.nan)
     cycles = cycle_samples(omega, band=cycle_band_rad_s)
     intact_s = (intact.sum(axis=0) - 1).clip(min=0) * result.dt
@@ -457,7 +458,7 @@ def format_mean_sd(stats, *, decimals=1):
 FAILURE_OUTCOMES = ("completed", "robots collided", "follower crashed", "wandered")
 
 _COLLISION_KINDS = ("crash", "robot-collision")
-_RUN_END_KINDS = ("success", "timeout", "stalled", "collision-end")
+_RUN_END_KINDS = ("arrived", "timeout", "stalled", "collision-end")
 
 
 def _require(table, name, columns):
@@ -510,7 +511,7 @@ def failure_outcomes(summary, events):
     Parameters
     ----------
     summary : pandas.DataFrame
-        One row per run, in run order, with ``run``, ``success`` and ``leader_failed``
+        One row per run, in run order, with ``run``, ``arrived`` and ``leader_failed``
         (:meth:`formation.experiments.Scenario.summary`).
     events : pandas.DataFrame
         The same runs' events, columns ``run``, ``robot``, ``kind``.
@@ -537,20 +538,20 @@ def failure_outcomes(summary, events):
 
     Examples
     --------
-    >>> s = pd.DataFrame({"run": [0, 1, 2], "success": [True, False, False],
+    >>> s = pd.DataFrame({"run": [0, 1, 2], "arrived": [True, False, False],
     ...                   "leader_failed": [True, True, False]})
     >>> ev = pd.DataFrame({"run": [1, 1], "robot": [0, 1],
     ...                    "kind": ["robot-collision", "robot-collision"]})
     >>> failure_outcomes(s, ev).tolist()
     ['completed', 'robots collided', 'no failure']
     """
-    _require(summary, "summary", ("run", "success", "leader_failed"))
+    _require(summary, "summary", ("run", "arrived", "leader_failed"))
     _require(events, "events", ("run", "robot", "kind"))
     runs = summary["run"].to_numpy()
     collided = np.isin(runs, events.loc[events["kind"] == "robot-collision", "run"])
     follower_hit = (events["kind"] == "crash") & (events["robot"] >= 1)
     crashed = np.isin(runs, events.loc[follower_hit, "run"])
-    success = summary["success"].to_numpy(dtype=bool)
+    success = summary["arrived"].to_numpy(dtype=bool)
     failed = summary["leader_failed"].to_numpy(dtype=bool)
     label = np.select(
         [~failed, success, collided, crashed],
@@ -589,7 +590,7 @@ def failure_recovery(summary, events, *, by=("env", "leader")):
     Examples
     --------
     >>> s = pd.DataFrame({"run": [0, 1], "env": ["open", "open"], "leader": ["it2", "it2"],
-    ...                   "success": [True, False], "leader_failed": [True, True],
+    ...                   "arrived": [True, False], "leader_failed": [True, True],
     ...                   "takeover_time_s": [22.0, float("nan")]})
     >>> ev = pd.DataFrame({"run": [1], "robot": [1], "kind": ["crash"]})
     >>> r = failure_recovery(s, ev)
@@ -749,9 +750,10 @@ def disc_view(observer, other, *, radius=constants.ROBOT_RADIUS_PX):
         if pose.shape[-1:] != (3,):
             raise ValueError(f"`{name}` must have shape (..., 3), got {pose.shape}")
     dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
-    d = np.hypot(dx, dy)
-    bearing = wrap_angle(np.arctan2(dy, dx) - a[..., 2])
-    half = np.arcsin(np.clip(radius / np.maximum(d, radius), 0.0, 1.0))
+    d = numerics.hypot(dx, dy)
+    bearing = wrap_angle(numerics.arctan2(dy, dx) - a[..., 2])
+    sine = np.clip(radius / np.maximum(d, radius), 0.0, 1.0)
+    half = numerics.arctan2(sine, np.sqrt((1.0 - sine) * (1.0 + sine)))  # arcsin(sine)
     return d - 2.0 * radius, bearing, half
 
 
@@ -817,7 +819,7 @@ def table2_runs(summary, events):
     Parameters
     ----------
     summary : pandas.DataFrame
-        One row per run, in run order: ``run``, ``env``, ``leader``, ``seed``, ``success``,
+        One row per run, in run order: ``run``, ``env``, ``leader``, ``seed``, ``arrived``,
         ``collisions``, ``data_total``, ``time_to_target_s``, ``takeover_time_s``
         (:meth:`formation.experiments.Scenario.summary`).
     events : pandas.DataFrame
@@ -848,14 +850,14 @@ def table2_runs(summary, events):
     Examples
     --------
     >>> s = pd.DataFrame({"run": [0, 1], "env": ["open"] * 2, "leader": ["it2"] * 2,
-    ...                   "seed": [0, 1], "success": [True, True], "collisions": [0, 1],
+    ...                   "seed": [0, 1], "arrived": [True, True], "collisions": [0, 1],
     ...                   "data_total": [504, 700], "time_to_target_s": [50.4, 70.0],
     ...                   "takeover_time_s": [float("nan"), 40.0]})
     >>> ev = pd.DataFrame({"run": [1], "t": [38.1], "kind": ["crash"]})
     >>> table2_runs(s, ev)[["failed", "time_s", "follower_finished"]].values.tolist()
     [[False, 50.4, False], [True, 38.1, True]]
     """
-    _require(summary, "summary", ("run", "env", "leader", "seed", "success", "collisions",
+    _require(summary, "summary", ("run", "env", "leader", "seed", "arrived", "collisions",
                                   "data_total", "time_to_target_s",
                                   "takeover_time_s"))  # fmt: skip
     _require(events, "events", ("run", "t", "kind"))
@@ -864,7 +866,7 @@ def table2_runs(summary, events):
     hit = first_collision_time(events, n)[runs]
     ends = events[events["kind"].isin(_RUN_END_KINDS)].groupby("run")["t"].max()
     end = ends.reindex(runs).to_numpy(dtype=float)
-    success = summary["success"].to_numpy(dtype=bool)
+    success = summary["arrived"].to_numpy(dtype=bool)
     failed = ~(success & (summary["collisions"].to_numpy() == 0))
     fail_time = np.where(failed, np.where(np.isnan(hit), end, hit), np.nan)
     time = np.where(failed, fail_time, summary["time_to_target_s"].to_numpy(dtype=float))
@@ -1205,7 +1207,7 @@ def wilson_interval(successes, n, *, confidence=0.95):
     return lower, upper
 
 
-def success_rate(table, *, by, column="success", confidence=0.95):
+def success_rate(table, *, by, column="arrived", confidence=0.95):
     """Success rate of each group of runs, with its Wilson confidence interval.
 
     Parameters
@@ -1233,7 +1235,7 @@ def success_rate(table, *, by, column="success", confidence=0.95):
 
     Examples
     --------
-    >>> t = pd.DataFrame({"ctrl": ["a", "a", "a", "b"], "success": [True, True, False, True]})
+    >>> t = pd.DataFrame({"ctrl": ["a", "a", "a", "b"], "arrived": [True, True, False, True]})
     >>> r = success_rate(t, by=["ctrl"])
     >>> r[["ctrl", "n", "successes"]].values.tolist(), r["lower"].round(3).tolist()
     ([['a', 3, 2], ['b', 1, 1]], [0.208, 0.207])

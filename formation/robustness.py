@@ -517,8 +517,9 @@ def newcombe_interval(k1, n1, k2, n2, *, confidence=0.95):
     (l1, l2), (u1, u2) = wilson_interval([k1, k2], [n1, n2], confidence=confidence)
     p1, p2 = k1 / n1, k2 / n2
     d = p1 - p2
-    lower = d - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2)
-    upper = d + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2)
+    a, b, c, e = p1 - l1, u2 - p2, u1 - p1, p2 - l2
+    lower = d - math.sqrt(a * a + b * b)
+    upper = d + math.sqrt(c * c + e * e)
     return float(lower), float(upper)
 
 
@@ -614,7 +615,7 @@ def check_noise_tolerance(table, *, it2="it2/it2", t1="t1-8/t1-8", alpha=0.05) -
     >>> t = pd.DataFrame({"pair": ["it2/it2"] * 4 + ["t1-8/t1-8"] * 4, "env": "open",
     ...     "sensor_noise": [0.0, 0.0, 9.0, 9.0] * 2, "sensor_dropout": 0.0,
     ...     "actuator_noise": 0.0, "fou_scale": 1.0, "seed": [0, 1] * 4,
-    ...     "success": [True, True, True, True, True, True, False, True]})
+    ...     "arrived": [True, True, True, True, True, True, False, True]})
     >>> row = check_noise_tolerance(t)
     >>> row["statistic"], row["n"], row["verdict"]
     (0.5, 2, 'not supported')
@@ -628,7 +629,7 @@ def check_noise_tolerance(table, *, it2="it2/it2", t1="t1-8/t1-8", alpha=0.05) -
         for level in (0.0, high):
             rows = table[(table["pair"] == pair) & (table["sensor_noise"] == level)]
             at[level] = rows.set_index([k for k in _PAIR_KEYS if k != "sensor_noise"])[
-                "success"
+                "arrived"
             ].astype(int)
         a0, ah = at[0.0].align(at[high], join="inner")
         drops[pair] = a0 - ah
@@ -642,7 +643,8 @@ def check_noise_tolerance(table, *, it2="it2/it2", t1="t1-8/t1-8", alpha=0.05) -
     outcome = "not supported" if p >= alpha else "supported" if mean > 0 else "contradicted"
     return verdict(
         "IT2 copes better with sensor imprecision than type-1 (8 rules)",
-        f"sign test (exact McNemar) of the paired drops in success, noise 0 to {high:g} px",
+        f"sign test (exact McNemar) of the paired drops in success (arrived, collisions "
+        f"allowed), noise 0 to {high:g} px",
         statistic=mean, p_value=p, ci=(math.nan, math.nan), n=len(e), outcome=outcome,
     )  # fmt: skip
 
@@ -682,14 +684,14 @@ def check_non_inferiority(table, *, it2="it2/it2", t1="t1-27/t1-27", margin=0.05
     Examples
     --------
     >>> t = pd.DataFrame({"pair": ["it2/it2"] * 100 + ["t1-27/t1-27"] * 100,
-    ...                   "success": [True] * 200})
+    ...                   "arrived": [True] * 200})
     >>> check_non_inferiority(t)["verdict"]
     'supported'
     """
     if not 0 < margin < 1:
         raise ValueError(f"`margin` must be in (0, 1), got {margin!r}")
-    s1 = table.loc[table["pair"] == it2, "success"]
-    s2 = table.loc[table["pair"] == t1, "success"]
+    s1 = table.loc[table["pair"] == it2, "arrived"]
+    s2 = table.loc[table["pair"] == t1, "arrived"]
     if s1.empty or s2.empty:
         raise ValueError(f"`table` must hold runs of {it2!r} and {t1!r}")
     lo, hi = newcombe_interval(int(s1.sum()), len(s1), int(s2.sum()), len(s2),
@@ -697,7 +699,8 @@ def check_non_inferiority(table, *, it2="it2/it2", t1="t1-27/t1-27", margin=0.05
     outcome = "supported" if lo > -margin else "contradicted" if hi < -margin else "not supported"
     return verdict(
         "IT2 with 8 rules matches or beats type-1 with 27 rules",
-        f"non-inferiority, margin {margin:g}: Newcombe {confidence:.0%} CI of the rate difference",
+        f"non-inferiority, margin {margin:g}: Newcombe {confidence:.0%} CI of the difference of "
+        f"success rates (arrived, collisions allowed)",
         statistic=s1.mean() - s2.mean(), p_value=math.nan, ci=(lo, hi),
         n=len(s1) + len(s2), outcome=outcome,
     )  # fmt: skip
@@ -797,7 +800,7 @@ def check_completes_after_failure(table, *, pair, env=None, majority=0.5,
     Examples
     --------
     >>> t = pd.DataFrame({"pair": "it2/it2", "leader_failed": [True] * 20,
-    ...                   "success": [True] * 19 + [False]})
+    ...                   "arrived": [True] * 19 + [False]})
     >>> row = check_completes_after_failure(t, pair="it2/it2")
     >>> row["statistic"], round(row["ci_low"], 3), row["verdict"]
     (0.95, 0.764, 'supported')
@@ -810,13 +813,14 @@ def check_completes_after_failure(table, *, pair, env=None, majority=0.5,
         rows, where = rows[rows["env"] == env], f"{pair}, {env}"
     if rows.empty:
         raise ValueError(f"`table` has no run of {where} whose leader failed")
-    k, n = int(rows["success"].sum()), len(rows)
+    k, n = int(rows["arrived"].sum()), len(rows)
     lo, hi = (float(v) for v in wilson_interval(k, n, confidence=confidence))
     outcome = (
         "supported" if lo > majority else "contradicted" if hi < majority else "not supported"
     )
     return verdict(f"the follower completes the task after the leader fails ({where})",
-                   f"Wilson {confidence:.0%} CI of the success rate against {majority:g}",
+                   f"Wilson {confidence:.0%} CI of the success rate (arrived, collisions "
+                   f"allowed) against {majority:g}",
                    statistic=k / n, p_value=math.nan, ci=(lo, hi), n=n,
                    outcome=outcome)  # fmt: skip
 
@@ -842,9 +846,12 @@ def cell_table(table, *, by, confidence=0.95) -> pd.DataFrame:
     -------
     pandas.DataFrame
         One row per cell, in order of appearance: the ``by`` columns, ``n``, ``successes``,
-        ``rate``, ``lower``, ``upper`` (:func:`formation.metrics.success_rate`) and the mean
-        of each of :data:`CELL_MEASURES` (``time_to_target_s`` over the successful runs,
-        NaN when there is none; the others over every run with a finite value).
+        ``rate``, ``lower``, ``upper`` (:func:`formation.metrics.success_rate` of
+        ``arrived``: success here means the current leader reached the target, collisions
+        allowed), ``clean_rate`` (the share of runs that arrived with no collision at all,
+        ``arrived_clean``) and the mean of each of :data:`CELL_MEASURES`
+        (``time_to_target_s`` over the runs that arrived, NaN when there is none; the others
+        over every run with a finite value).
 
     Raises
     ------
@@ -853,18 +860,22 @@ def cell_table(table, *, by, confidence=0.95) -> pd.DataFrame:
 
     Examples
     --------
-    >>> t = pd.DataFrame({"pair": ["a", "a"], "success": [True, False],
-    ...     "time_to_target_s": [10.0, np.nan], "collisions": [0, 1],
+    >>> t = pd.DataFrame({"pair": ["a", "a"], "arrived": [True, False],
+    ...     "arrived_clean": [True, False], "time_to_target_s": [10.0, np.nan],
+    ...     "collisions": [0, 1],
     ...     "min_clearance_px": [5.0, 0.0], "formation_rmse_px": [1.0, 3.0],
     ...     "omega_rate_rms_rad_s2": [0.5, 0.7]})
     >>> cell_table(t, by=["pair"])[["n", "rate", "time_to_target_s", "collisions"]].values.tolist()
     [[2.0, 0.5, 10.0, 0.5]]
     """
-    missing = [c for c in [*by, "success", *CELL_MEASURES] if c not in table.columns]
+    missing = [c for c in [*by, "arrived", "arrived_clean", *CELL_MEASURES]
+               if c not in table.columns]  # fmt: skip
     if missing:
         raise ValueError(f"`table` has no columns {missing}")
     rates = success_rate(table, by=list(by), confidence=confidence)
+    clean = table.groupby(list(by), sort=False)["arrived_clean"].mean().rename("clean_rate")
+    rates = rates.merge(clean.reset_index(), on=list(by), how="left")
     measures = table[[*by, *CELL_MEASURES]].copy()
-    measures.loc[~table["success"].astype(bool), "time_to_target_s"] = np.nan
+    measures.loc[~table["arrived"].astype(bool), "time_to_target_s"] = np.nan
     means = measures.groupby(list(by), sort=False).mean().reset_index()
     return rates.merge(means, on=list(by), how="left")

@@ -30,7 +30,7 @@ from functools import cached_property
 
 import numpy as np
 
-from formation import constants
+from formation import constants, numerics
 from formation.world import _cast, _compile
 
 __all__ = [
@@ -177,7 +177,7 @@ def sensor_directions(poses, *, sensor=SensorModel()):
     """
     poses = np.asarray(poses, dtype=float)
     ang = poses[..., 2, None] + np.asarray(sensor.angles)
-    return np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    return np.stack([numerics.cos(ang), numerics.sin(ang)], axis=-1)
 
 
 def _robot_hits(xt, yt, present_t, dx, dy, radius):
@@ -211,16 +211,16 @@ def _ranges(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
     """
     from formation._sense_kernel import sense  # numba: imported on first use only
 
-    c, s = (np.cos(theta), np.sin(theta)) if cos_sin is None else cos_sin
+    c, s = (numerics.cos(theta), numerics.sin(theta)) if cos_sin is None else cos_sin
     rays, index = sensor.distinct_rays
     beams = index.reshape(len(sensor.angles), sensor.rays_per_beam)
     k = geometry.kernel
     n_runs, n = xy.shape[:2]
     out = np.empty((n, len(sensor.angles), n_runs))
     t = lambda a: np.ascontiguousarray(a.T)  # noqa: E731  (runs last)
-    sense(t(xy[..., 0]), t(xy[..., 1]), t(c), t(s), t(present), np.cos(rays), np.sin(rays),
-          beams, float(radius), float(sensor.max_range), k.ox, k.oy, k.box, k.seg, k.circ,
-          out)  # fmt: skip
+    sense(t(xy[..., 0]), t(xy[..., 1]), t(c), t(s), t(present), numerics.cos(rays),
+          numerics.sin(rays), beams, float(radius), float(sensor.max_range), k.ox, k.oy,
+          k.box, k.seg, k.circ, out)  # fmt: skip
     return out.transpose(2, 0, 1)
 
 
@@ -230,10 +230,10 @@ def _ranges_numpy(geometry, xy, theta, present, *, sensor, radius, cos_sin=None)
     The segment search runs in float32 (``formation.world._cast`` with ``fast=True``).
     """
     # Directions (N, K, R): the heading's cos and sin, rotated by each sensor's angle.
-    c, s = (np.cos(theta), np.sin(theta)) if cos_sin is None else cos_sin
+    c, s = (numerics.cos(theta), numerics.sin(theta)) if cos_sin is None else cos_sin
     c, s = c.T[:, None, :], s.T[:, None, :]
     rays, index = sensor.distinct_rays
-    ca, sa = np.cos(rays)[None, :, None], np.sin(rays)[None, :, None]
+    ca, sa = numerics.cos(rays)[None, :, None], numerics.sin(rays)[None, :, None]
     dx, dy = c * ca - s * sa, s * ca + c * sa
     xt, yt = np.ascontiguousarray(xy[..., 0].T), np.ascontiguousarray(xy[..., 1].T)
     # Rays as (N, K, R): the K rays of a robot share their origin (an axis of length 1).
@@ -324,7 +324,7 @@ def draw_sensor_noise(rng: np.random.Generator, shape, *, sensor: SensorModel):
     >>> g is None and u is None
     True
     """
-    gauss = rng.standard_normal(shape) if sensor.noise_sigma > 0 else None
+    gauss = numerics.standard_normal(rng, shape) if sensor.noise_sigma > 0 else None
     uniform = rng.random(shape) if sensor.dropout_prob > 0 else None
     return gauss, uniform
 

@@ -34,7 +34,7 @@ from dataclasses import replace
 import numpy as np
 import pandas as pd
 
-from formation import constants
+from formation import constants, numerics
 from formation._data import data_path
 from formation.controllers import make_controllers
 from formation.sim import Formation, SimConfig, simulate
@@ -147,7 +147,7 @@ def shape_layout(shape, n_followers, *, spacing):
         if shape == "line":
             xy.append((0.0, side * j * s))
         else:  # "v"
-            c, n = math.cos(V_HALF_ANGLE_RAD), math.sin(V_HALF_ANGLE_RAD)
+            c, n = numerics.cos_(V_HALF_ANGLE_RAD), numerics.sin_(V_HALF_ANGLE_RAD)
             xy.append((-j * s * c, side * j * s * n))
         parent.append(k - 2 if k > 2 else 0)
     return np.array(xy, dtype=float), tuple(parent)
@@ -202,8 +202,8 @@ def formation_shape(shape, n_followers, *, spacing, b):
     a_d, phi_d = [0.0], [0.0]
     for k in range(1, len(parent)):
         d = xy[k] + (float(b), 0.0) - xy[parent[k]]
-        a_d.append(float(math.hypot(d[0], d[1])))
-        phi_d.append(float(math.atan2(d[1], d[0])))
+        a_d.append(float(numerics.hypot_(d[0], d[1])))
+        phi_d.append(float(numerics.atan2_(d[1], d[0])))
     return Formation(leader_index=parent, a_d=tuple(a_d), phi_d=tuple(phi_d),
                      b=(float(b),) * len(parent))  # fmt: skip
 

@@ -35,7 +35,7 @@ from enum import IntEnum
 import numpy as np
 import pandas as pd
 
-from formation import constants
+from formation import constants, numerics
 from formation.faults import Fault
 from formation.kinematics import _unicycle_step, wrap_angle
 from formation.sensors import SENSOR_NAMES, SensorModel, _ranges, corrupt_ranges
@@ -483,8 +483,8 @@ class GoToTarget:
     def __call__(self, obs: Observation, state):
         """Return ``(v, omega, state)`` steering each robot at ``obs.target``."""
         d = obs.target[:, None, :] - obs.pose[..., :2]
-        err = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - obs.pose[..., 2])
-        return self.v * np.maximum(np.cos(err), 0.0), self.gain * err, state
+        err = wrap_angle(numerics.arctan2(d[..., 1], d[..., 0]) - obs.pose[..., 2])
+        return self.v * np.maximum(numerics.cos(err), 0.0), self.gain * err, state
 
 
 # --------------------------------------------------------------------------------------------
@@ -523,7 +523,7 @@ class SimResult:
         Crash and presence flags at ``t``.
     events : pandas.DataFrame
         One row per event: run, t, robot (-1 for run-level events), kind (``"crash"``,
-        ``"robot-collision"``, ``"leader-failure"``, ``"role-change"``, ``"success"``,
+        ``"robot-collision"``, ``"leader-failure"``, ``"role-change"``, ``"arrived"``,
         ``"timeout"``, ``"stalled"``, ``"collision-end"``, ``"fault"``), detail.
     """
 
@@ -605,11 +605,12 @@ class SimResult:
             Columns:
 
             - ``run``, ``seed``, ``world``;
-            - ``outcome``: ``"success"``, ``"timeout"``, ``"stalled"`` (no robot could move)
+            - ``outcome``: ``"arrived"``, ``"timeout"``, ``"stalled"`` (no robot could move)
               or ``"collision"`` (only with ``end_on_collision``);
-            - ``success`` (bool): the current leader's centre came within the target radius;
-              a run can succeed after a collision (a follower took over);
-            - ``success_without_collision`` (bool);
+            - ``arrived`` (bool): the current leader's centre came within the target radius;
+              collisions allowed (a robot may have crashed and a follower taken over);
+            - ``arrived_clean`` (bool): arrived, and no robot collided with anything during
+              the run;
             - ``time_to_target_s``: time of success, NaN when the run did not succeed;
             - ``steps`` and ``t_end_s``: control steps taken and the time the run ended;
             - ``collisions``: robots that crashed (world or robot contact), and
@@ -679,7 +680,7 @@ def _distance_numpy(g: _Geometry, px, py):
     """:func:`_distance` in numpy: the reference the compiled kernel is tested against."""
     d = np.minimum(np.minimum(px - g.xmin, g.xmax - px), np.minimum(py - g.ymin, g.ymax - py))
     if g.cx.shape[0]:
-        dc = np.abs(np.hypot(g.cx - px, g.cy - py) - g.cr).min(axis=0)
+        dc = np.abs(numerics.hypot(g.cx - px, g.cy - py) - g.cr).min(axis=0)
         d = np.minimum(d, dc)
     if g.ax.shape[0]:
         rx, ry = px - g.ax, py - g.ay
@@ -687,7 +688,7 @@ def _distance_numpy(g: _Geometry, px, py):
         with np.errstate(divide="ignore", invalid="ignore"):
             s = np.clip((rx * g.ex + ry * g.ey) / ee, 0.0, 1.0)
         s[~np.isfinite(s)] = 0.0
-        d = np.minimum(d, np.hypot(rx - s * g.ex, ry - s * g.ey).min(axis=0))
+        d = np.minimum(d, numerics.hypot(rx - s * g.ex, ry - s * g.ey).min(axis=0))
     return d
 
 
@@ -777,7 +778,7 @@ def _pair_toi(xi, yi, mxi, myi, xj, yj, mxj, myj, radius):
     dpx, dpy, dmx, dmy = xj - xi, yj - yi, mxj - mxi, myj - myi
     a = dmx * dmx + dmy * dmy
     b = dpx * dmx + dpy * dmy
-    c = dpx * dpx + dpy * dpy - (2.0 * radius) ** 2
+    c = dpx * dpx + dpy * dpy - (2.0 * radius) * (2.0 * radius)
     with np.errstate(invalid="ignore", divide="ignore"):
         tau = (-b - np.sqrt(b * b - a * c)) / a
     tau[c <= 0] = 0.0
@@ -1039,7 +1040,7 @@ class _Simulation:
         self.a_d = np.array(formation.a_d)[None].repeat(r, 0)
         self.phi_d = np.array(formation.phi_d)[None].repeat(r, 0)
         self.b = np.array(formation.b)[None].repeat(r, 0)
-        self.cos_phi, self.sin_phi = np.cos(self.phi_d), np.sin(self.phi_d)
+        self.cos_phi, self.sin_phi = numerics.cos(self.phi_d), numerics.sin(self.phi_d)
         self.initial_roles = self.roles.copy()
         self.run = np.arange(r)
 
@@ -1109,7 +1110,7 @@ class _Simulation:
                 f"overlaps the world {self.worlds[r].name!r} (gap {gap[r, i]:.3g} px)"
             )
         xy = pose[..., :2]
-        d = np.hypot(*np.moveaxis(xy[:, :, None] - xy[:, None], -1, 0))
+        d = numerics.hypot(*np.moveaxis(xy[:, :, None] - xy[:, None], -1, 0))
         d[:, np.arange(self.N), np.arange(self.N)] = np.inf
         for r, i, j in zip(*np.nonzero(d < 2 * rad), strict=True):
             raise ValueError(
@@ -1146,11 +1147,11 @@ class _Simulation:
         for li, r in enumerate(self.run):
             g_sensor, g_drop, g_act = self.rng[r]
             if self.buf_gauss is not None:
-                self.buf_gauss[li] = g_sensor.standard_normal((c, n, k))
+                self.buf_gauss[li] = numerics.standard_normal(g_sensor, (c, n, k))
             if self.buf_unif is not None:
                 self.buf_unif[li] = g_drop.random((c, n, k))
             if self.buf_act is not None:
-                self.buf_act[li] = g_act.standard_normal((c, n, 2))
+                self.buf_act[li] = numerics.standard_normal(g_act, (c, n, 2))
 
     def _sense(self, k, sel=None):
         cfg = self.cfg
@@ -1245,7 +1246,7 @@ class _Simulation:
         p0 = self.pose
         new = _unicycle_step(p0, v, omega, cfg.dt)  # checked inputs: no validation
         mx, my = new[..., 0] - p0[..., 0], new[..., 1] - p0[..., 1]
-        length = np.hypot(mx, my)
+        length = numerics.hypot(mx, my)
 
         # World: broad phase on the distance table, exact cast of the rest.
         tau_w = np.ones(v.shape)
@@ -1302,7 +1303,7 @@ class _Simulation:
             new[li, ri, 2] = wrap_angle(p0[li, ri, 2] + tc * omega[li, ri] * cfg.dt)
             mx[li, ri] = new[li, ri, 0] - p0[li, ri, 0]
             my[li, ri] = new[li, ri, 1] - p0[li, ri, 1]
-            length[li, ri] = np.hypot(mx[li, ri], my[li, ri])
+            length[li, ri] = numerics.hypot(mx[li, ri], my[li, ri])
         self.path += length
         self.pose = new
         self.vel = np.stack([v, omega], axis=-1)
@@ -1328,7 +1329,7 @@ class _Simulation:
         """Clearance, robot gaps and formation error at the current poses."""
         rad, pose, present = self.cfg.robot_radius, self.pose, self.present
         x, y, th = pose[..., 0], pose[..., 1], pose[..., 2]
-        cos_th, sin_th = np.cos(th), np.sin(th)
+        cos_th, sin_th = numerics.cos(th), numerics.sin(th)
         self.cos_sin = (cos_th, sin_th)  # reused by the next sensing, at these poses
         d = self.table.lookup(None if self.shared else self.tix[self.run], x, y)
         self.d_table = d  # the next step's broad phase starts from these poses
@@ -1353,7 +1354,7 @@ class _Simulation:
         gap = np.full(len(self.run), np.inf)
         for j in range(1, self.N):
             o = (np.arange(self.N) + j) % self.N
-            dd = np.hypot(x[:, o] - x, y[:, o] - y) - 2 * rad
+            dd = numerics.hypot(x[:, o] - x, y[:, o] - y) - 2 * rad
             dd[~(present & present[:, o])] = np.inf
             gap = np.minimum(gap, _reduce_robots(np.minimum, dd))
         self.pair_gap = gap
@@ -1378,7 +1379,7 @@ class _Simulation:
         dx = self.pose[..., 0] - self.target[:, 0, None]
         dy = self.pose[..., 1] - self.target[:, 1, None]
         success = _reduce_robots(
-            np.logical_or, leads & (np.hypot(dx, dy) <= self.target_r[:, None])
+            np.logical_or, leads & (numerics.hypot(dx, dy) <= self.target_r[:, None])
         )
         movable = _reduce_robots(np.logical_or, self.present & ~self.crashed & ~self.stopped)
         collided = _reduce_robots(np.logical_or, crash) & cfg.end_on_collision
@@ -1386,7 +1387,7 @@ class _Simulation:
         for li in np.nonzero(over)[0]:
             r = self.run[li]
             if success[li]:
-                self.out["outcome"][r], self.out["success_t"][r] = "success", k * cfg.dt
+                self.out["outcome"][r], self.out["success_t"][r] = "arrived", k * cfg.dt
             elif collided[li]:
                 self.out["outcome"][r] = "collision"
             elif not movable[li]:
@@ -1632,14 +1633,14 @@ class _Simulation:
         with np.errstate(invalid="ignore", divide="ignore"):
             rmse = np.where(ferr_n > 0, np.sqrt(ferr_sum / ferr_n), np.nan)
         o = self.out
-        success = o["outcome"] == "success"
+        success = o["outcome"] == "arrived"
         summary = {
             "run": np.arange(r),
             "seed": np.array(self.seeds),
             "world": [w.name for w in self.worlds],
             "outcome": o["outcome"].astype(str),
-            "success": success,
-            "success_without_collision": success & (o["n_crash"] == 0),
+            "arrived": success,
+            "arrived_clean": success & (o["n_crash"] == 0),
             "time_to_target_s": o["success_t"],
             "steps": o["steps"],
             "t_end_s": o["steps"] * cfg.dt,

@@ -11,9 +11,18 @@ A stored table is never taken on trust. :func:`stored_grids` reads it only if it
 the grid file's and its digest matches, then re-runs the first ``check_runs`` runs of every
 cell here and now with the current code and compares every column of every row, bit for bit
 (run ``i`` of a cell has the same seed, jittered world and start pose whatever the number of
-runs: :func:`formation.robustness.run_grid`). Any difference, or a missing or altered file,
-and the whole grid is recomputed in place, with a warning that says why: a stale table can
-slow the chapter down but cannot reach it.
+runs: :func:`formation.robustness.run_grid`). The reproducibility contract
+(:mod:`formation.numerics`) promises those bits on every CPU, so a difference means one of
+two things, told apart by the engine digest stored with the table (:func:`engine_digest`,
+the SHA-256 of the package's source and data files):
+
+- the code or the data changed since the table was made (the digests differ): the table is
+  stale, and the whole grid is recomputed here, with a :class:`StaleGridWarning` that says
+  why (a stale table can slow the chapter down but cannot reach it);
+- the code is the one that made the table (the digests agree), so this machine breaks the
+  contract: the table is used if the fresh runs agree with the stored ones *statistically*
+  (exact McNemar tests of the paired arrivals, clean and not, p >= 0.001), with a
+  :class:`ContractWarning`; otherwise it is recomputed as if stale.
 
 A grid file (TOML) has a ``[defaults]`` table and one ``[grids.NAME]`` table per grid, both
 holding :func:`~formation.robustness.run_grid` arguments: ``envs``, ``pairs`` (a list of
@@ -43,8 +52,8 @@ from formation._data import data_path, read_toml
 from formation.robustness import run_grid
 from formation.sim import SimConfig
 
-__all__ = ["GRID_FIELDS", "StaleGridWarning", "StoredGrid", "compute_grids", "load_grids",
-           "stored_grid", "stored_grids"]  # fmt: skip
+__all__ = ["GRID_FIELDS", "ContractWarning", "StaleGridWarning", "StoredGrid", "compute_grids",
+           "engine_digest", "load_grids", "stored_grid", "stored_grids"]  # fmt: skip
 
 #: The fields a grid may set (:func:`formation.robustness.run_grid`'s arguments, and ``t_max``).
 GRID_FIELDS = ("envs", "pairs", "runs", "n_worlds", "seed", "sensor_noise", "sensor_dropout",
@@ -62,6 +71,38 @@ _KEYS = ["env", "pair", "fou_scale", "sensor_noise", "sensor_dropout", "actuator
 
 class StaleGridWarning(UserWarning):
     """A stored grid could not be used (missing, altered, or not what the code gives now)."""
+
+
+class ContractWarning(UserWarning):
+    """The code that made a stored grid gives other bits on this machine (see the module)."""
+
+
+#: Smallest McNemar p-value at which fresh runs still agree with the stored ones.
+CONTRACT_P = 1e-3
+
+
+def engine_digest() -> str:
+    """Return the SHA-256 of every source file of the package and of its data files.
+
+    Returns
+    -------
+    str
+        Hex digest over the ``.py`` files under ``formation/`` and the files under the data
+        folder's ``environments/`` and ``fuzzy/``, in sorted order, names included.
+
+    Examples
+    --------
+    >>> len(engine_digest())
+    64
+    """
+    package = Path(__file__).resolve().parent
+    files = sorted(package.rglob("*.py"))
+    for folder in ("environments", "fuzzy"):
+        files += sorted(p for p in data_path(folder).rglob("*") if p.is_file())
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def _number(x) -> bool:
@@ -251,7 +292,8 @@ def _store(out, name, spec, table, *, seconds, made_by) -> list[Path]:
         "grid": name, "fields": spec, "rows": len(table),
         "columns": {c: str(t) for c, t in table.dtypes.items()},
         "sha256": hashlib.sha256(text.encode()).hexdigest(), "made_by": made_by,
-        "formation": __version__, "numpy": np.__version__, "python": platform.python_version(),
+        "formation": __version__, "engine": engine_digest(), "numpy": np.__version__,
+        "python": platform.python_version(), "machine": platform.machine(),
         "seconds": round(seconds, 1),
     }  # fmt: skip
     data, meta = _files(out, name)
@@ -276,7 +318,11 @@ class StoredGrid:
     checked : int
         Fresh runs compared with the stored table (0 if it was not usable).
     reason : str
-        Why the stored table was not used ("" when it was).
+        Why the stored table was not used, or why its check was statistical ("" when the
+        checked runs were identical).
+    identical : bool
+        True if the checked runs were identical, bit for bit; False for a table used after a
+        statistical check (this machine breaks the contract) or recomputed.
     """
 
     name: str
@@ -284,6 +330,7 @@ class StoredGrid:
     stored: bool
     checked: int
     reason: str = ""
+    identical: bool = True
 
     def __str__(self) -> str:
         n = self.table.groupby(["env", "pair", "sensor_noise", "sensor_dropout",
@@ -291,9 +338,35 @@ class StoredGrid:
         size = f"{self.name}: {len(n)} cells x {int(n.min()):,} runs"
         if n.min() != n.max():
             size += f" to {int(n.max()):,}"
-        if self.stored:
+        if self.stored and self.identical:
             return f"{size}, stored; {self.checked:,} of them re-run here: identical"
+        if self.stored:
+            return (f"{size}, stored; {self.checked:,} of them re-run here: statistically "
+                    f"equal, not identical ({self.reason})")  # fmt: skip
         return f"{size}, computed here ({self.reason})"
+
+
+def _agreement(stored, fresh) -> tuple[float, str]:
+    """The smallest exact McNemar p-value of the paired arrivals (clean, and not) of two run
+    tables of the same runs, and a line that says it."""
+    from scipy.stats import binomtest
+
+    smallest, parts = 1.0, []
+    for column in ("arrived", "arrived_clean"):
+        a, b = stored[column].to_numpy(dtype=bool), fresh[column].to_numpy(dtype=bool)
+        only_stored, only_fresh = int(np.sum(a & ~b)), int(np.sum(~a & b))
+        n = only_stored + only_fresh
+        p = 1.0 if n == 0 else float(binomtest(only_stored, n, 0.5).pvalue)
+        smallest = min(smallest, p)
+        parts.append(f"{column}: {only_stored} runs only stored, {only_fresh} only now, p {p:.2g}")
+    return smallest, "; ".join(parts)
+
+
+def _stored_engine(directory, name) -> str | None:
+    try:
+        return json.loads(_files(directory, name)[1].read_text()).get("engine")
+    except (OSError, ValueError, AttributeError):
+        return None
 
 
 def _read(directory, name, spec) -> tuple[pd.DataFrame | None, str]:
@@ -420,15 +493,29 @@ def stored_grids(names=None, *, path=None, check_runs=50, executor=None,
     read = {n: _read(directory, n, grids[n]) for n in names}
     fresh = _fresh_runs({n: grids[n] for n in names if read[n][0] is not None}, check_runs,
                         executor)  # fmt: skip
+    engine = engine_digest()
     out = {}
     for name in names:
         table, reason = read[name]
         if table is not None:
-            diff = _difference(_sorted(table[table["run"] < check_runs]), fresh[name])
+            head = _sorted(table[table["run"] < check_runs])
+            diff = _difference(head, fresh[name])
             if not diff:
                 out[name] = StoredGrid(name, table, stored=True, checked=len(fresh[name]))
                 continue
-            reason = f"the stored table is stale: {diff}"
+            if _stored_engine(directory, name) == engine:  # same code: this machine differs
+                p, said = _agreement(head, fresh[name])
+                if p >= CONTRACT_P:
+                    why = f"first difference: {diff}; {said}"
+                    warnings.warn(f"grid {name!r}: the code that made it gives other bits on "
+                                  f"this machine ({why}); the stored table is used",
+                                  ContractWarning, stacklevel=2)  # fmt: skip
+                    out[name] = StoredGrid(name, table, stored=True, checked=len(fresh[name]),
+                                           reason=why, identical=False)  # fmt: skip
+                    continue
+                reason = f"this machine's runs disagree with the stored ones ({said})"
+            else:
+                reason = f"the stored table is stale: {diff}"
         warnings.warn(f"grid {name!r}: {reason}; computing it here (`python -m formation "
                       f"grids {path}` refreshes the stored tables)",
                       StaleGridWarning, stacklevel=2)  # fmt: skip

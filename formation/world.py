@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from formation import constants
+from formation import constants, numerics
 from formation._data import data_path
 from formation.kinematics import wrap_angle
 
@@ -425,16 +425,16 @@ def _unit_hint(key, allowed):
 def _rectangle_polygon(center, size, angle):
     w, h = size
     corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2.0
-    c, s = math.cos(angle), math.sin(angle)
-    return corners @ np.array([[c, s], [-s, c]]) + np.asarray(center)
+    c, s = numerics.cos_(angle), numerics.sin_(angle)
+    return numerics.matmul(corners, np.array([[c, s], [-s, c]])) + np.asarray(center)
 
 
 def _ellipse_polygon(center, semi_axes, angle, n):
     # Vertices on the ellipse; the polygon is inscribed (its edges lie inside the ellipse).
     u = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    pts = np.stack([semi_axes[0] * np.cos(u), semi_axes[1] * np.sin(u)], axis=-1)
-    c, s = math.cos(angle), math.sin(angle)
-    return pts @ np.array([[c, s], [-s, c]]) + np.asarray(center)
+    pts = np.stack([semi_axes[0] * numerics.cos(u), semi_axes[1] * numerics.sin(u)], axis=-1)
+    c, s = numerics.cos_(angle), numerics.sin_(angle)
+    return numerics.matmul(pts, np.array([[c, s], [-s, c]])) + np.asarray(center)
 
 
 def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool = True) -> World:
@@ -623,8 +623,8 @@ def _check_reachable(world: World, ck: _Checker) -> None:
     _supercover(occ[1:-1, 1:-1], res, world.interior_segments)
     for x, y, cr in world.circles:  # outlines sampled every res / 4 at most
         u = np.linspace(0.0, 2.0 * np.pi, max(16, math.ceil(8 * np.pi * cr / res)))
-        i = np.floor((x + cr * np.cos(u)) / res).astype(int) + 1
-        j = np.floor((y + cr * np.sin(u)) / res).astype(int) + 1
+        i = np.floor((x + cr * numerics.cos(u)) / res).astype(int) + 1
+        j = np.floor((y + cr * numerics.sin(u)) / res).astype(int) + 1
         occ[np.clip(j, 0, ny + 1), np.clip(i, 0, nx + 1)] = True
     gap = ndimage.distance_transform_edt(~occ) * res  # cell centre to an outline's cell
     labels, _ = ndimage.label(gap >= r - 1.5 * res, structure=np.ones((3, 3)))
@@ -703,8 +703,8 @@ def offset_point_start(leader_pose, *, a, phi, b):
     th = np.broadcast_to(th, np.broadcast_shapes(th.shape, a.shape, phi.shape, b.shape))
     return np.stack(
         [
-            x + a * np.cos(phi + th) - b * np.cos(th),
-            y + a * np.sin(phi + th) - b * np.sin(th),
+            x + a * numerics.cos(phi + th) - b * numerics.cos(th),
+            y + a * numerics.sin(phi + th) - b * numerics.sin(th),
             th,
         ],
         axis=-1,
@@ -823,8 +823,9 @@ def point_in_obstacle(world: World, xy):
     xy = np.asarray(xy, dtype=float)
     inside = np.zeros(xy.shape[:-1], dtype=bool)
     if len(world.circles):
-        d2 = ((xy[..., None, :] - world.circles[:, :2]) ** 2).sum(-1)
-        inside |= (d2 < world.circles[:, 2] ** 2).any(-1)
+        rel = xy[..., None, :] - world.circles[:, :2]
+        d2 = (rel * rel).sum(-1)
+        inside |= (d2 < world.circles[:, 2] * world.circles[:, 2]).any(-1)
     for poly in world.polygons:
         inside |= _points_in_polygon(xy, poly)
     return inside
@@ -838,7 +839,7 @@ def _point_segment_distance(xy, seg):
     with np.errstate(divide="ignore", invalid="ignore"):
         s = np.where(ee > 0, (rel * e).sum(-1) / ee, 0.0)
     s = np.clip(s, 0.0, 1.0)
-    return np.hypot(*np.moveaxis(rel - s[..., None] * e, -1, 0))
+    return numerics.hypot(*np.moveaxis(rel - s[..., None] * e, -1, 0))
 
 
 def disc_clearance(world: World, xy, *, radius=constants.ROBOT_RADIUS_PX):
@@ -869,7 +870,7 @@ def disc_clearance(world: World, xy, *, radius=constants.ROBOT_RADIUS_PX):
     xy = _check_finite("xy", np.asarray(xy, dtype=float))
     d = _point_segment_distance(xy, world.all_segments).min(-1)
     if len(world.circles):
-        dc = np.hypot(*np.moveaxis(xy[..., None, :] - world.circles[:, :2], -1, 0))
+        dc = numerics.hypot(*np.moveaxis(xy[..., None, :] - world.circles[:, :2], -1, 0))
         d = np.minimum(d, (np.abs(dc - world.circles[:, 2])).min(-1))
     outside_area = (xy[..., 0] < 0) | (xy[..., 0] > world.width)
     outside_area |= (xy[..., 1] < 0) | (xy[..., 1] > world.height)
@@ -946,7 +947,7 @@ class _Geometry:
         """
         ox = 0.5 * (self.xmin + self.xmax)[None]
         oy = 0.5 * (self.ymin + self.ymax)[None]
-        length = np.hypot(self.ex, self.ey)
+        length = numerics.hypot(self.ex, self.ey)
         grow = np.where(length > 0, _FAST_EXTEND_PX / np.maximum(length, 1e-300), 0.0)
         ax, ay = self.ax - ox - grow * self.ex, self.ay - oy - grow * self.ey
         ex, ey = self.ex * (1 + 2 * grow), self.ey * (1 + 2 * grow)
@@ -1015,7 +1016,7 @@ def _primitives(world: World, inflate: float):
     if inflate > 0 and len(seg):
         # Minkowski sum of each segment with a disc: two offset copies and two end caps.
         e = seg[:, 1] - seg[:, 0]
-        n = np.stack([-e[:, 1], e[:, 0]], axis=-1) / np.hypot(e[:, 0], e[:, 1])[:, None]
+        n = np.stack([-e[:, 1], e[:, 0]], axis=-1) / numerics.hypot(e[:, 0], e[:, 1])[:, None]
         n = n[:, None, :] * inflate
         seg = np.concatenate([seg + n, seg - n], axis=0)
         ends = np.unique(world.interior_segments.reshape(-1, 2), axis=0)
@@ -1216,7 +1217,7 @@ def ray_cast(world: World, origins, angles, *, max_range=np.inf, radius=0.0):
     px = np.broadcast_to(origins[..., 0], shape).reshape(-1, 1)
     py = np.broadcast_to(origins[..., 1], shape).reshape(-1, 1)
     ang = np.broadcast_to(angles, shape).reshape(-1, 1)
-    t = _cast(_compile([world], inflate=radius), px, py, np.cos(ang), np.sin(ang))
+    t = _cast(_compile([world], inflate=radius), px, py, numerics.cos(ang), numerics.sin(ang))
     return np.minimum(t, max_range).reshape(shape)
 
 
@@ -1253,8 +1254,8 @@ def swept_disc_toi(world: World, start_xy, end_xy, *, radius=constants.ROBOT_RAD
     p0 = _check_finite("start_xy", np.asarray(start_xy, dtype=float))
     p1 = _check_finite("end_xy", np.asarray(end_xy, dtype=float))
     move = p1 - p0
-    length = np.hypot(move[..., 0], move[..., 1])
-    t = ray_cast(world, p0, np.arctan2(move[..., 1], move[..., 0]), radius=radius)
+    length = numerics.hypot(move[..., 0], move[..., 1])
+    t = ray_cast(world, p0, numerics.arctan2(move[..., 1], move[..., 0]), radius=radius)
     with np.errstate(divide="ignore", invalid="ignore"):
         tau = np.where(length > 0, t / length, 1.0)
     return np.clip(tau, 0.0, 1.0)
@@ -1393,7 +1394,9 @@ def grid_ray_cast(grid: GridWorld, origins, angles, *, max_range=np.inf):
     py = np.broadcast_to(origins[..., 1], shape).reshape(-1).copy()
     ang = np.broadcast_to(angles, shape).reshape(-1)
     cap = max_range if math.isfinite(max_range) else 2.0 * sum(grid.size) + 1.0
-    t = _traverse(grid.occupied, grid.resolution, px, py, np.cos(ang), np.sin(ang), cap)
+    t = _traverse(
+        grid.occupied, grid.resolution, px, py, numerics.cos(ang), numerics.sin(ang), cap
+    )
     return np.minimum(t, max_range).reshape(shape)
 
 
@@ -1438,7 +1441,7 @@ def compare_casters(world: World, rng: np.random.Generator, *, n_rays=2000, reso
     angles = rng.uniform(-np.pi, np.pi, n_rays)
     seg = ray_cast(world, origins, angles, max_range=max_range)
     grd = grid_ray_cast(grid, origins, angles, max_range=max_range)
-    d = np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+    d = np.stack([numerics.cos(angles), numerics.sin(angles)], axis=-1)
     gap = np.abs(disc_clearance(world, origins + grd[:, None] * d, radius=0.0))
     return {"origins": origins, "angles": angles, "segment": seg, "grid": grd,
             "grid_point_gap": gap}  # fmt: skip
@@ -1449,7 +1452,7 @@ def _supercover(occ, res, seg):
     h, w = occ.shape
     for a, b in seg:
         e = b - a
-        length = math.hypot(*e)
+        length = numerics.hypot_(*e)
         cells = {(math.floor(a[0] / res), math.floor(a[1] / res))}
         if length > 0:
             # Walk the segment's cells: sample at every crossing of a cell boundary.
@@ -1517,8 +1520,8 @@ def rasterise(world: World, *, resolution=1.0) -> GridWorld:
         # and its farthest corner is not.
         near = np.clip([x, y], lo, lo + resolution) - [x, y]
         far = np.maximum(np.abs(lo - [x, y]), np.abs(lo + resolution - [x, y]))
-        occ |= (np.hypot(near[..., 0], near[..., 1]) <= r) & (
-            np.hypot(far[..., 0], far[..., 1]) >= r
+        occ |= (numerics.hypot(near[..., 0], near[..., 1]) <= r) & (
+            numerics.hypot(far[..., 0], far[..., 1]) >= r
         )
     # The boundary walls are the grid's edges: outside the grid counts as occupied.
     _supercover(occ, resolution, world.interior_segments)

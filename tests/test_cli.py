@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from formation.experiments import SUMMARY_COLUMNS
 
-REQUIRED = ["run", "seed", "env", "leader", "follower", "success", "time_to_target_s", "steps",
+REQUIRED = ["run", "seed", "env", "leader", "follower", "arrived", "time_to_target_s", "steps",
             "collisions", "min_clearance_px", "formation_rmse_px", "path_length_px",
             "max_abs_omega_rpm", "leader_failed", "takeover_time_s"]  # fmt: skip
 
@@ -59,7 +59,7 @@ def test_run_exits_zero_when_the_robots_fail(tmp_path):
     result = _cli("run", "--env", "six-obstacles", "--leader", "pid", "--follower", "desai",
                   "--out", str(tmp_path / "o"), "--t-max", "5")  # fmt: skip
     assert result.returncode == 0, result.stderr
-    assert not pd.read_csv(tmp_path / "o" / "summary.csv").success.any()
+    assert not pd.read_csv(tmp_path / "o" / "summary.csv").arrived.any()
 
 
 def test_run_leader_failure_is_reported(tmp_path):

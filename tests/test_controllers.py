@@ -147,7 +147,7 @@ def _leader_run(kind, world, *, t_max=60.0, **kwargs):
 def test_every_leader_reaches_the_target_in_open_space(kind):
     res = _leader_run(kind, load_world("open"), t_max=120.0)
     s = res.summary().iloc[0]
-    assert s.success and s.collisions == 0, f"{kind}: {s.outcome}"
+    assert s.arrived and s.collisions == 0, f"{kind}: {s.outcome}"
 
 
 @pytest.mark.parametrize("kind", ["it2", "t1-8", "t1-27"])
@@ -271,7 +271,7 @@ def test_follower_takes_over_when_its_leader_fails(mode):
     # be the last moving step, under 1 px away: up to two periods early); "disappear": seen
     # at once.
     expected = 10.0 + (detect if mode == "stop" else 0.0)
-    assert s.leader_failed and s.success and s.collisions == 0
+    assert s.leader_failed and s.arrived and s.collisions == 0
     assert expected - 0.25 <= s.takeover_time_s <= expected + 0.25
     assert res.roles[-1, 0, 1] == Role.LEADER
 

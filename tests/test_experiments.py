@@ -224,15 +224,15 @@ def test_outcome_rates_counts_by_hand():
     rows = pd.DataFrame({
         "env": ["a~jitter"] * 5 + ["b"] * 3,
         "leader": ["it2"] * 8,
-        "success":       [True, True, False, True, False, True, True, False],
+        "arrived":       [True, True, False, True, False, True, True, False],
         "collisions":    [0,    1,    2,     0,    1,     0,    0,    0],
         "leader_failed": [False, True, True, False, False, False, False, False],
     })  # fmt: skip
     got = outcome_rates(rows, by=["env", "leader"])
     want = pd.DataFrame({
         "env": ["a", "b"], "leader": ["it2", "it2"], "n": [5, 3],
-        "success_rate": [3 / 5, 2 / 3],
-        "clean_success_rate": [2 / 5, 2 / 3],  # a: runs 0 and 3; b: runs 5 and 6
+        "arrived_rate": [3 / 5, 2 / 3],
+        "arrived_clean_rate": [2 / 5, 2 / 3],  # a: runs 0 and 3; b: runs 5 and 6
         "collision_rate": [3 / 5, 0.0],
         "leader_crash_rate": [2 / 5, 0.0],
     })  # fmt: skip
@@ -244,14 +244,14 @@ def test_outcome_rates_on_a_real_batch():
                        config=SimConfig(t_max=60.0))  # fmt: skip
     got = outcome_rates(sc.summary())
     assert got[["env", "leader", "follower", "n"]].values.tolist() == [["open", "it2", "it2", 2]]
-    assert got.success_rate.item() == 1.0 and got.collision_rate.item() == 0.0
+    assert got.arrived_rate.item() == 1.0 and got.collision_rate.item() == 0.0
 
 
 @pytest.mark.parametrize(
     ("frame", "message"),
     [
-        (pd.DataFrame({"env": ["a"], "success": [True]}), "lacks the columns"),
-        (pd.DataFrame(columns=["env", "success", "collisions", "leader_failed"]), "at least one"),
+        (pd.DataFrame({"env": ["a"], "arrived": [True]}), "lacks the columns"),
+        (pd.DataFrame(columns=["env", "arrived", "collisions", "leader_failed"]), "at least one"),
     ],
     ids=["columns", "empty"],
 )
@@ -263,10 +263,10 @@ def test_outcome_rates_rejects_bad_summaries(frame, message):
 def test_outcome_agreement_counts_by_hand():
     a = pd.DataFrame({
         "env": ["p~jitter"] * 4 + ["q~jitter"] * 2,
-        "success":    [True, True, False, False, True, False],
+        "arrived":    [True, True, False, False, True, False],
         "collisions": [0,    0,    3,     1,     0,    0],
     })  # fmt: skip
-    b = a.assign(success=[True, False, False, False, True, True], collisions=[1, 0, 2, 0, 0, 0])
+    b = a.assign(arrived=[True, False, False, False, True, True], collisions=[1, 0, 2, 0, 0, 0])
     got = outcome_agreement(a, b)
     # p: same success in runs 0, 2, 3; same success and collision flag only in run 2.
     # q: same success in run 4 only, which also agrees on collisions.
@@ -276,7 +276,7 @@ def test_outcome_agreement_counts_by_hand():
 
 
 def test_outcome_agreement_rejects_unpaired_batches():
-    a = pd.DataFrame({"env": ["p", "q"], "success": [True, False], "collisions": [0, 0]})
+    a = pd.DataFrame({"env": ["p", "q"], "arrived": [True, False], "collisions": [0, 0]})
     with pytest.raises(ValueError, match="same worlds in the same order"):
         outcome_agreement(a, a.iloc[::-1])
     with pytest.raises(ValueError, match="`b` lacks the columns \\['collisions'\\]"):

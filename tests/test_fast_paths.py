@@ -9,9 +9,9 @@ reference path's bits exactly (the sensing kernel's own tests are in test_sensor
 import numpy as np
 import pytest
 
+from formation import numerics
 from formation.controllers import TakeOver, leader_ranges, make_controllers
 from formation.controllers.common import _leader_ranges
-from formation.fuzzy.systems import _MATMUL_ROWS, _rows_matmul
 from formation.kinematics import wrap_angle
 from formation.sensors import SensorModel
 from formation.sim import SimConfig, simulate
@@ -45,17 +45,6 @@ def test_leader_ranges_kernel_equals_numpy_bit_for_bit(sensor, shape, seed):
     np.testing.assert_array_equal(fast, slow)
 
 
-@pytest.mark.parametrize(
-    "shape",
-    [(2, 5), (3, 4, 5), (_MATMUL_ROWS + 1, 5), (513, 2, 5), (2 * _MATMUL_ROWS + 3, 5), (1, 5)],
-    ids=["small", "stack", "last-block-one-row", "stack-over-block", "three-blocks", "one-row"],
-)
-def test_rows_matmul_equals_matmul_bit_for_bit(shape, rng):
-    a = rng.normal(size=shape)
-    b = rng.normal(size=(5, 7))
-    np.testing.assert_array_equal(_rows_matmul(a, b), a @ b)
-
-
 def _lost_reference(sup, obs, leader_index, state):
     # TakeOver.lost as first written: every robot's full window checked against its leader's
     # current pose.
@@ -66,7 +55,7 @@ def _lost_reference(sup, obs, leader_index, state):
     history[runs, robots, (state["count"] % sup.window)[runs, robots]] = pose[runs, robots]
     count = np.where(visible, state["count"] + 1, state["count"])
     rel = history - pose[..., None, :]
-    moved = np.max(np.hypot(rel[..., 0], rel[..., 1]), axis=-1)
+    moved = np.max(numerics.hypot(rel[..., 0], rel[..., 1]), axis=-1)
     turned = np.max(np.abs(wrap_angle(rel[..., 2])), axis=-1)
     still = (count >= sup.window) & (moved <= sup.still_px) & (turned <= sup.still_rad)
     return has & obs.alive & (~visible | still), history, count

@@ -203,7 +203,7 @@ def test_follower_failure_leaves_the_leader_to_finish():
     res = simulate(w, leader=GoToTarget(), follower=GoToTarget(), seeds=[0],
                    config=SimConfig(t_max=120.0, faults=(fault,)))  # fmt: skip
     s = res.summary().iloc[0]
-    assert s.outcome == "success" and not s.leader_failed and s.faults_injected == 1
+    assert s.outcome == "arrived" and not s.leader_failed and s.faults_injected == 1
     assert not res.present[-1, 0, 1] and res.present[-1, 0, 0]
     _assert_sound(res, w)
 
@@ -224,7 +224,7 @@ def test_follower_crash_into_a_wall_leaves_the_leader_to_finish():
     res = simulate(w, leader=GoToTarget(), follower=Split(), seeds=[0], start_poses=poses,
                    config=SimConfig(t_max=120.0))  # fmt: skip
     s = res.summary().iloc[0]
-    assert s.outcome == "success" and s.collisions == 1 and not s.leader_failed
+    assert s.outcome == "arrived" and s.collisions == 1 and not s.leader_failed
     assert _faults(res, "crash").robot.tolist() == [1]
     _assert_sound(res, w)
 

@@ -223,7 +223,7 @@ def test_format_mean_sd_one_value_and_none():
 # Helpers: random event and summary tables, and slow row-by-row oracles
 # --------------------------------------------------------------------------------------------
 
-KINDS = ("crash", "robot-collision", "role-change", "leader-failure", "success", "timeout")
+KINDS = ("crash", "robot-collision", "role-change", "leader-failure", "arrived", "timeout")
 
 
 def _random_events(rng, n_runs, n_events=40):
@@ -242,7 +242,7 @@ def _random_summary(rng, n_runs):
         "run": np.arange(n_runs),
         "env": rng.choice(["open", "circle"], n_runs),
         "leader": rng.choice(["it2", "t1-8"], n_runs),
-        "success": rng.random(n_runs) < 0.5,
+        "arrived": rng.random(n_runs) < 0.5,
         "leader_failed": rng.random(n_runs) < 0.7,
         "takeover_time_s": np.where(took, rng.uniform(1, 50, n_runs), np.nan),
     })  # fmt: skip
@@ -252,7 +252,7 @@ def _oracle_outcome(row, events):
     mine = [e for e in events.itertuples() if e.run == row.run]
     if not row.leader_failed:
         return "no failure"
-    if row.success:
+    if row.arrived:
         return "completed"
     if any(e.kind == "robot-collision" for e in mine):
         return "robots collided"
@@ -327,7 +327,7 @@ def test_failure_recovery_counts_match_a_plain_loop(rng):
 
 
 def test_failure_recovery_share_is_nan_without_failures():
-    summary = pd.DataFrame({"run": [0], "env": ["open"], "leader": ["it2"], "success": [True],
+    summary = pd.DataFrame({"run": [0], "env": ["open"], "leader": ["it2"], "arrived": [True],
                             "leader_failed": [False], "takeover_time_s": [np.nan]})  # fmt: skip
     events = pd.DataFrame({"run": [], "robot": [], "kind": []})
     assert math.isnan(failure_recovery(summary, events)["completed_share"].iloc[0])
@@ -706,7 +706,7 @@ def test_wilson_interval_rejects_bad_counts(k, n, confidence, named):
 
 def test_success_rate_counts_groups_in_order_of_appearance():
     t = pd.DataFrame({"ctrl": ["b", "a", "b", "b", "a"],
-                      "success": [True, False, False, True, False]})  # fmt: skip
+                      "arrived": [True, False, False, True, False]})  # fmt: skip
     r = success_rate(t, by=["ctrl"])
     assert r["ctrl"].tolist() == ["b", "a"]
     assert r["n"].tolist() == [3, 2] and r["successes"].tolist() == [2, 0]
@@ -717,4 +717,4 @@ def test_success_rate_counts_groups_in_order_of_appearance():
 
 def test_success_rate_rejects_a_non_boolean_column():
     with pytest.raises(ValueError, match="must be boolean"):
-        success_rate(pd.DataFrame({"g": [1], "success": [1]}), by=["g"])
+        success_rate(pd.DataFrame({"g": [1], "arrived": [1]}), by=["g"])

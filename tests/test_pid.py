@@ -128,3 +128,31 @@ def test_pid_step_saturates_and_stops_winding_up():
 def test_pid_rejects_bad_input(call, message):
     with pytest.raises(ValueError, match=message):
         call()
+
+
+@pytest.mark.parametrize("loop", ["heading", "x", "y", "theta"])
+def test_design_rounding_is_far_from_a_midpoint(loop):
+    # The gains feed every PID run, so they must be the same on every CPU: ultimate_gain
+    # rounds control.margin's LAPACK result to DESIGN_DIGITS digits. That is only safe if the
+    # exact value is far from a rounding midpoint: 1e-12 relative is ~4,500 ulps, far beyond
+    # the last-bit differences between BLAS kernels.
+    from formation.controllers.design import ziegler_nichols_design
+    from formation.controllers.pid import DESIGN_DIGITS, design_round
+    from formation.sim import SimConfig
+
+    model = ziegler_nichols_design(SimConfig(), b=10.0).models[loop]
+    gm, _, wcg, _ = control.margin(model.plant())
+    for name, exact in (("Ku", float(gm)), ("Tu", float(2 * np.pi / wcg))):
+        step = 10.0 ** (np.floor(np.log10(abs(exact))) - DESIGN_DIGITS + 1)
+        frac = (exact / step) % 1.0
+        assert abs(frac - 0.5) > 1e-12 * abs(exact) / step, f"{loop} {name} {exact!r}"
+        for nudge in (1 - 1e-13, 1 + 1e-13):
+            assert design_round(exact * nudge) == design_round(exact), f"{loop} {name}"
+
+
+def test_design_round_keeps_ten_digits():
+    from formation.controllers.pid import design_round
+
+    assert design_round(10.74812390128377) == 10.7481239
+    assert design_round(-0.000123456789012) == -0.0001234567890
+    assert design_round(6.449011205766532) == 6.449011206

@@ -32,7 +32,7 @@ def _table(rng):
                 success = rng.random(20) < p0 - noise / 50
                 rows.append(pd.DataFrame({
                     "env": "open", "leader": leader, "follower": "it2", "sensor_noise": noise,
-                    "jitter_seed": jitter, "rules": "corrected", "success": success,
+                    "jitter_seed": jitter, "rules": "corrected", "arrived": success,
                     "time_to_target_s": np.where(success, rng.uniform(40, 80, 20), np.nan),
                     "collisions": rng.integers(0, 3, 20),
                 }))  # fmt: skip
@@ -53,8 +53,8 @@ def test_plot_success_rate_draws_rates_and_wilson_bands_per_controller(rng):
     assert [ln.get_label() for ln in ax.lines] == ["it2 / it2", "t1-8 / it2"]
     for i, leader in enumerate(("it2", "t1-8")):
         rows = t[t.leader == leader]
-        k = rows.groupby("sensor_noise")["success"].sum()
-        n = rows.groupby("sensor_noise")["success"].size()
+        k = rows.groupby("sensor_noise")["arrived"].sum()
+        n = rows.groupby("sensor_noise")["arrived"].size()
         assert ax.lines[i].get_xdata().tolist() == [0.0, 5.0, 10.0]
         assert_allclose(ax.lines[i].get_ydata(), 100 * k / n)
         # Independent Wilson ends: the roots of (k/n - p)^2 = z^2 p (1 - p) / n, in closed
@@ -79,7 +79,7 @@ def test_plot_success_rate_splits_lines_by_other_varied_fields_but_pools_jitter(
 def test_plot_time_to_target_uses_successful_runs_only(rng):
     t = _table(rng)
     ax = plot_time_to_target(t, x="sensor_noise")
-    ok = t[t.success & (t.leader == "it2")]
+    ok = t[t.arrived & (t.leader == "it2")]
     assert_allclose(ax.lines[0].get_ydata(), ok.groupby("sensor_noise")["time_to_target_s"]
                     .median().to_numpy())  # fmt: skip
     _, lower, upper = _band(ax, 0)

@@ -90,7 +90,7 @@ def _noise_table(it2_high, t1_high):
             rows.append(pd.DataFrame({"pair": pair, "env": "open", "sensor_noise": level,
                                       "sensor_dropout": 0.0, "actuator_noise": 0.0,
                                       "fou_scale": 1.0, "seed": range(n),
-                                      "success": success}))  # fmt: skip
+                                      "arrived": success}))  # fmt: skip
     return pd.concat(rows, ignore_index=True)
 
 
@@ -124,7 +124,7 @@ def test_check_noise_tolerance_needs_a_noise_level():
 def test_check_non_inferiority_verdicts(k_it2, k_t1, expected):
     n = 1000 if k_t1 > 100 else 40
     table = pd.DataFrame({"pair": ["it2/it2"] * n + ["t1-27/t1-27"] * n,
-                          "success": [i < k_it2 for i in range(n)]
+                          "arrived": [i < k_it2 for i in range(n)]
                           + [i < k_t1 for i in range(n)]})  # fmt: skip
     row = check_non_inferiority(table, margin=0.05)
     assert row["verdict"] == expected
@@ -149,7 +149,7 @@ def test_check_smoother_exact_signed_rank_by_hand():
 )
 def test_check_completes_after_failure_verdicts(successes, expected):
     table = pd.DataFrame({"pair": "it2/it2", "leader_failed": [True] * 20 + [False] * 5,
-                          "success": [i < successes for i in range(20)] + [True] * 5})  # fmt: skip
+                          "arrived": [i < successes for i in range(20)] + [True] * 5})  # fmt: skip
     row = check_completes_after_failure(table, pair="it2/it2")
     assert row["n"] == 20
     assert row["statistic"] == successes / 20
@@ -160,7 +160,7 @@ def test_check_completes_after_failure_world_by_world():
     # Open: 19 of 20 complete; six obstacles: 1 of 20. Pooled 20 of 40 hides both.
     done = [i < 19 for i in range(20)] + [i < 1 for i in range(20)]
     env = ["open"] * 20 + ["six-obstacles"] * 20
-    table = pd.DataFrame({"pair": "it2/it2", "leader_failed": True, "env": env, "success": done})
+    table = pd.DataFrame({"pair": "it2/it2", "leader_failed": True, "env": env, "arrived": done})
     assert check_completes_after_failure(table, pair="it2/it2")["verdict"] == "not supported"
     row = check_completes_after_failure(table, pair="it2/it2", env="open")
     assert (row["n"], row["statistic"], row["verdict"]) == (20, 0.95, "supported")
@@ -308,7 +308,8 @@ def test_fou_scale_zero_it2_runs_as_type1_8_rules():
 
 
 def test_cell_table_counts_time_only_over_successes():
-    t = pd.DataFrame({"pair": ["a", "a", "b"], "success": [True, False, False],
+    t = pd.DataFrame({"pair": ["a", "a", "b"], "arrived": [True, False, False],
+                      "arrived_clean": [True, False, False],
                       "time_to_target_s": [10.0, 300.0, 300.0], "collisions": [0, 2, 1],
                       "min_clearance_px": [4.0, 0.0, 1.0], "formation_rmse_px": [1.0, 2.0, 3.0],
                       "omega_rate_rms_rad_s2": [0.1, 0.3, 0.2]})  # fmt: skip
@@ -317,3 +318,4 @@ def test_cell_table_counts_time_only_over_successes():
     assert c["time_to_target_s"].iloc[0] == 10.0
     assert math.isnan(c["time_to_target_s"].iloc[1])
     assert c["collisions"].tolist() == [1.0, 1.0]
+    assert c["clean_rate"].tolist() == [0.5, 0.0]

@@ -224,7 +224,7 @@ def test_takeover_in_a_fuzzy_formation_finishes_and_counts_collisions(shape, fai
                    config=SimConfig(t_max=90.0, leader_fails_at=10.0,
                                     failing_robots=(failed,)))  # fmt: skip
     s = res.summary().iloc[0]
-    assert s.success and s.leader_failed
+    assert s.arrived and s.leader_failed
     ev = res.events
     changes = ev[ev.kind == "role-change"]
     assert changes.empty  # a middle robot's heir stays a follower: no role changes

@@ -228,7 +228,7 @@ def test_leader_reaching_the_target_is_a_success():
     w = load_world("open")
     res = simulate(w, leader=GoToTarget(), follower=GoToTarget(), seeds=[0, 1])
     s = res.summary()
-    assert s.success.all() and (s.outcome == "success").all()
+    assert s.arrived.all() and (s.outcome == "arrived").all()
     leader = res.poses[res.steps[0], 0, 0, :2]
     assert np.hypot(*(leader - w.target)) <= w.target_radius
     assert_allclose(s.time_to_target_s, res.steps * 0.1)
@@ -403,14 +403,14 @@ def test_records_and_summary_agree_with_independent_recomputation():
 def test_summary_columns_are_documented_and_typed():
     res = simulate(load_world("open"), leader=GoToTarget(), follower=GoToTarget(), seeds=[0])
     s = res.summary()
-    cols = ["run", "seed", "world", "outcome", "success", "success_without_collision",
+    cols = ["run", "seed", "world", "outcome", "arrived", "arrived_clean",
             "time_to_target_s", "steps", "t_end_s", "collisions", "robot_collisions",
             "min_clearance_px", "min_robot_gap_px", "formation_rmse_px", "path_length_px",
             "leader_failed", "takeover_time_s", "nonfinite_commands", "faults_injected",
             "nonfinite_readings", "max_abs_omega_rad_s",
             "omega_total_variation_rad_s", "omega_rate_rms_rad_s2"]  # fmt: skip
     assert list(s.columns) == cols
-    assert s.success.dtype == bool and s.collisions.dtype.kind == "i"
+    assert s.arrived.dtype == bool and s.collisions.dtype.kind == "i"
     for col in cols:
         assert col in (simulate.__doc__ or "") + (type(res).summary.__doc__ or "")
 

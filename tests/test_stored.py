@@ -13,6 +13,7 @@ import pytest
 from formation._data import data_path
 from formation.cli import run_in_process
 from formation.stored import (
+    ContractWarning,
     StaleGridWarning,
     compute_grids,
     load_grids,
@@ -54,8 +55,9 @@ def _fresh(path, runs=None):
         return stored_grid("small", path=path, check_runs=1).table
 
 
-def _rewrite(path, change, *, digest=True, name="small"):
-    """Apply ``change`` to a stored table; update its digest if ``digest``."""
+def _rewrite(path, change, *, digest=True, name="small", engine=None):
+    """Apply ``change`` to a stored table; update its digest if ``digest``, and its engine
+    digest to ``engine`` if given (a table made by other code)."""
     data, meta = path.parent / f"{name}.csv.gz", path.parent / f"{name}.json"
     table = pd.read_csv(data, keep_default_na=False,
                         na_values=[""])  # fmt: skip
@@ -65,6 +67,8 @@ def _rewrite(path, change, *, digest=True, name="small"):
     if digest:
         about = json.loads(meta.read_text())
         about["sha256"] = hashlib.sha256(text.encode()).hexdigest()
+        if engine is not None:
+            about["engine"] = engine
         meta.write_text(json.dumps(about))
 
 
@@ -88,10 +92,37 @@ def test_a_value_the_code_no_longer_gives_is_caught(stored):
     def nudge(table):  # what a table from older code looks like: right digest, other value
         table.loc[1, "formation_rmse_px"] += 1e-9
 
-    _rewrite(stored, nudge)
+    _rewrite(stored, nudge, engine="older code")
     with pytest.warns(StaleGridWarning, match=r"stale: 'formation_rmse_px' of the run .*run=1"):
         got = stored_grid("small", path=stored, check_runs=2)
     assert not got.stored and "computed here" in str(got)
+    pd.testing.assert_frame_equal(got.table, fresh, check_exact=True)
+
+
+def test_same_code_other_bits_is_checked_statistically(stored):
+    # The code that made the table (same engine digest) gives other bits here: a machine that
+    # breaks the contract. Runs that agree statistically keep the table, with a warning.
+    _rewrite(stored, lambda t: t.loc.__setitem__((1, "formation_rmse_px"),
+                                                t.loc[1, "formation_rmse_px"] + 1e-9))  # fmt: skip
+    with pytest.warns(ContractWarning, match=r"other bits on this machine .*arrived: 0 runs"):
+        got = stored_grid("small", path=stored, check_runs=2)
+    assert got.stored and not got.identical and got.checked == 4
+    assert "statistically equal, not identical" in str(got)
+
+
+def test_same_code_other_outcomes_mean_recompute(tmp_path):
+    # Same engine, but the stored arrivals disagree with this machine's in every run (exact
+    # McNemar p = 2 / 2**12 < 0.001): the table is not used.
+    path = tmp_path / "grids.toml"
+    path.write_text(GRID.replace("runs = 3", "runs = 6"))
+    compute_grids(path, progress=False)
+    fresh = _fresh(path)
+    compute_grids(path, progress=False)
+    assert not fresh["arrived"].any()  # 3 s in the open world: nobody arrives
+    _rewrite(path, lambda t: t.__setitem__("arrived", True))
+    with pytest.warns(StaleGridWarning, match=r"disagree with the stored ones \(arrived: 12"):
+        got = stored_grid("small", path=path, check_runs=6)
+    assert not got.stored
     pd.testing.assert_frame_equal(got.table, fresh, check_exact=True)
 
 
@@ -133,7 +164,7 @@ def test_grids_that_share_worlds_and_pairs_are_checked_together(grid_file):
     def nudge(table):  # the cell (dropout 0.2) that only the second grid has
         table.loc[table["sensor_dropout"] > 0, "path_length_px"] += 1e-9
 
-    _rewrite(grid_file, nudge, name="faults")
+    _rewrite(grid_file, nudge, name="faults", engine="older code")
     with pytest.warns(StaleGridWarning, match=r"'faults'.*'path_length_px' of the run .*"
                                               r"sensor_dropout=0\.2"):  # fmt: skip
         got = stored_grids(path=grid_file, check_runs=2)

@@ -18,7 +18,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from formation import constants
+from formation import constants, numerics
 from formation.fuzzy.systems import IT2System, T1System
 from formation.kinematics import wrap_angle
 from formation.sensors import SensorModel
@@ -205,7 +205,7 @@ def goal_heading_error(pose, target):
     """
     pose = np.asarray(pose, dtype=float)
     d = np.asarray(target, dtype=float) - pose[..., :2]
-    return wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - pose[..., 2])
+    return wrap_angle(numerics.arctan2(d[..., 1], d[..., 0]) - pose[..., 2])
 
 
 def hold_dropped(ranges, valid, last):
@@ -267,12 +267,12 @@ def leader_ranges(
     pose = np.asarray(pose, dtype=float)
     rel = (np.asarray(leader_pose, dtype=float) - pose)[..., None, :2]
     rays = pose[..., 2, None] + np.asarray(sensor.ray_angles)
-    d = np.stack([np.cos(rays), np.sin(rays)], axis=-1)
+    d = np.stack([numerics.cos(rays), numerics.sin(rays)], axis=-1)
     along = np.sum(rel * d, axis=-1)
-    miss2 = np.sum(rel * rel, axis=-1) - along**2
+    miss2 = np.sum(rel * rel, axis=-1) - along * along
     with np.errstate(invalid="ignore"):
-        t = along - np.sqrt(radius**2 - miss2)
-    hit = (miss2 <= radius**2) & (along > 0) & np.asarray(visible, dtype=bool)[..., None]
+        t = along - np.sqrt(radius * radius - miss2)
+    hit = (miss2 <= radius * radius) & (along > 0) & np.asarray(visible, dtype=bool)[..., None]
     t = np.where(hit, np.maximum(t - radius, 0.0), np.inf)
     return t.reshape(*t.shape[:-1], len(sensor.angles), sensor.rays_per_beam).min(axis=-1)
 

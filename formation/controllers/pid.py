@@ -22,9 +22,11 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = [
+    "DESIGN_DIGITS",
     "LoopModel",
     "PIDGains",
     "closed_loop",
+    "design_round",
     "pid_init",
     "pid_step",
     "ultimate_gain",
@@ -173,6 +175,12 @@ def ultimate_gain(model: LoopModel) -> tuple[float, float]:
     solves :math:`\\arctan(\\tau\\omega) + \\omega T = \\pi/2`, and
     :math:`K_u = \\omega\\sqrt{1+\\tau^2\\omega^2}/K`.
 
+    Both values are rounded to :data:`DESIGN_DIGITS` significant digits. ``control.margin``
+    finds the crossover from polynomial roots (LAPACK), whose last bits depend on the CPU's
+    BLAS kernels; the rounding makes the gains, and every simulation that uses them, the same
+    on every machine (the reproducibility contract: :mod:`formation.numerics`). The rounded
+    value is 1e-10 relative from the exact one at most, far below any effect on a run.
+
     Examples
     --------
     >>> ku, tu = ultimate_gain(LoopModel(gain=1.0, lag_s=0.0, delay_s=0.1, pade_order=8))
@@ -184,7 +192,39 @@ def ultimate_gain(model: LoopModel) -> tuple[float, float]:
     gm, _pm, wcg, _wcp = control.margin(model.plant())
     if not (np.isfinite(gm) and np.isfinite(wcg) and wcg > 0):
         raise ValueError(f"`model` has no finite ultimate gain (gain margin {gm!r})")
-    return float(gm), float(2.0 * np.pi / wcg)
+    return design_round(float(gm)), design_round(float(2.0 * np.pi / wcg))
+
+
+#: Significant digits kept of a design value computed through LAPACK (see :func:`design_round`).
+DESIGN_DIGITS = 10
+
+
+def design_round(value: float) -> float:
+    """Round a design value to :data:`DESIGN_DIGITS` significant digits.
+
+    Parameters
+    ----------
+    value : float
+        A finite value, e.g. an ultimate gain from ``control.margin``.
+
+    Returns
+    -------
+    float
+        The nearest float to ``value`` written with ``DESIGN_DIGITS`` significant digits.
+
+    Notes
+    -----
+    Values that come out of LAPACK or BLAS may differ in their last bits from one CPU to
+    another; rounded to 10 digits they agree unless the exact value lies within about 1e-16
+    relative of a rounding midpoint (``tests/test_pid.py`` checks that the package's own
+    designs are far from one).
+
+    Examples
+    --------
+    >>> design_round(10.74812390128377)
+    10.7481239
+    """
+    return float(f"{value:.{DESIGN_DIGITS}g}")
 
 
 def ziegler_nichols(ku: float, tu: float, *, rule: str = "pid") -> PIDGains:

@@ -22,6 +22,7 @@ import math
 
 import numpy as np
 
+from formation import numerics
 from formation.kinematics import wrap_angle
 from formation.sim import Role
 
@@ -91,10 +92,12 @@ class TakeOver:
             # The oldest pose first: a leader still moving is more than still_px from it, and
             # one distance above the tolerance settles the maximum below.
             oldest = window[np.arange(len(runs)), count[runs, robots] % self.window]
-            near = np.hypot(oldest[:, 0] - now[:, 0], oldest[:, 1] - now[:, 1]) <= self.still_px
+            near = (
+                numerics.hypot(oldest[:, 0] - now[:, 0], oldest[:, 1] - now[:, 1]) <= self.still_px
+            )
             if near.any():
                 window, now = window[near], now[near]
-                moved = np.max(np.hypot(window[..., 0] - now[:, None, 0],
+                moved = np.max(numerics.hypot(window[..., 0] - now[:, None, 0],
                                         window[..., 1] - now[:, None, 1]), axis=-1)  # fmt: skip
                 turned = np.max(np.abs(wrap_angle(window[..., 2] - now[:, None, 2])), axis=-1)
                 still[runs[near], robots[near]] = (moved <= self.still_px) & (
@@ -117,7 +120,7 @@ class TakeOver:
             runs = np.nonzero(cand.any(axis=1))[0]
             if runs.size == 0:
                 continue
-            dist = np.where(cand, np.hypot(*(xy - state["seen"]).transpose(2, 0, 1)), np.inf)
+            dist = np.where(cand, numerics.hypot(*(xy - state["seen"]).transpose(2, 0, 1)), np.inf)
             star = np.argmin(dist[runs], axis=1)
             followers_of_m = leader_index[runs] == m
             leader_index[runs] = np.where(followers_of_m, star[:, None], leader_index[runs])

@@ -46,6 +46,7 @@ import math
 
 import numpy as np
 
+from formation import numerics
 from formation.fuzzy._validation import choice, finite_array, first_bad
 
 __all__ = [
@@ -616,9 +617,17 @@ def _exhaustive(y_left, y_right, f_lower, f_upper):
     m = y_left.shape[-1]
     corners = (np.arange(2**m)[:, None] >> np.arange(m)) & 1  # (2**M, M): 1 = upper firing
     up, lo = corners.T.astype(float), (1 - corners).T.astype(float)  # (M, 2**M)
-    den = f_lower @ lo + f_upper @ up
-    yl = _divide((y_left * f_lower) @ lo + (y_left * f_upper) @ up, den, np.inf).min(axis=-1)
-    yr = _divide((y_right * f_lower) @ lo + (y_right * f_upper) @ up, den, -np.inf).max(axis=-1)
+    den = numerics.matmul(f_lower, lo) + numerics.matmul(f_upper, up)
+    yl = _divide(
+        numerics.matmul((y_left * f_lower), lo) + numerics.matmul((y_left * f_upper), up),
+        den,
+        np.inf,
+    ).min(axis=-1)
+    yr = _divide(
+        numerics.matmul((y_right * f_lower), lo) + numerics.matmul((y_right * f_upper), up),
+        den,
+        -np.inf,
+    ).max(axis=-1)
     return yl, yr
 
 

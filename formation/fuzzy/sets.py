@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from formation import numerics
 from formation.fuzzy._validation import finite_float, ordered, positive_float
 
 __all__ = [
@@ -382,13 +383,13 @@ class IT2GaussianSet(FuzzySet):
         """Return the upper MF at ``x`` (Eq. 18, left), the shape of ``x``."""
         x = np.asarray(x, dtype=float)
         distance = np.maximum(np.maximum(self.c1 - x, x - self.c2), 0.0)
-        return np.asarray(np.exp(-0.5 * (distance / self.sigma) ** 2))
+        return np.asarray(numerics.exp(-0.5 * _square(distance / self.sigma)))
 
     def lower(self, x):
         """Return the lower MF at ``x`` (Eq. 18, right), the shape of ``x``."""
         x = np.asarray(x, dtype=float)
         distance = np.maximum(x - self.c1, self.c2 - x)  # to the farther mean
-        return np.asarray(np.exp(-0.5 * (distance / self.sigma) ** 2))
+        return np.asarray(numerics.exp(-0.5 * _square(distance / self.sigma)))
 
     def principal(self):
         """Return the principal MF: the type-1 Gaussian at the midpoint of the means."""
@@ -581,8 +582,13 @@ class IT2TriangularSet(FuzzySet):
 # --- helpers -------------------------------------------------------------------------------
 
 
+def _square(z):
+    # z * z, not z ** 2: for a numpy scalar ``**`` is the C library's pow (CPU-dependent bits)
+    return z * z
+
+
 def _gauss(x, mean, sigma):
-    return np.asarray(np.exp(-0.5 * ((x - mean) / sigma) ** 2))
+    return np.asarray(numerics.exp(-0.5 * _square((x - mean) / sigma)))
 
 
 def _trapezoid(x, a, b, c, d, height):

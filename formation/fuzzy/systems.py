@@ -31,6 +31,7 @@ from types import MappingProxyType
 
 import numpy as np
 
+from formation import numerics
 from formation.fuzzy._validation import choice, finite_float, first_bad
 from formation.fuzzy.inference import T_NORMS
 from formation.fuzzy.reduction import _divide, _switch_point_matrix, centroid
@@ -56,37 +57,6 @@ DEFUZZIFIERS = ("cos", "centroid")
 OUT_OF_DOMAIN = ("raise", "clip")
 #: Inputs per chunk of the type-1 centroid defuzzifier (bounds its memory to a few MB).
 _CENTROID_CHUNK = 1024
-#: Rows per matrix product in :func:`_rows_matmul`: below OpenBLAS's threading threshold for
-#: the systems' matrices (threads cost far more than they save on a busy 2-core machine).
-_MATMUL_ROWS = 1024
-
-
-def _rows_matmul(a, b):
-    """Return ``a @ b`` for ``a`` (..., m, k) and a matrix ``b`` (k, n), bit for bit.
-
-    numpy's matmul of a stack (..., m, k) calls OpenBLAS's gemm once per (m, k) matrix, which
-    costs microseconds each on the small matrices of a batch of robots; this stacks every row
-    into one (rows, k) matrix and multiplies it in blocks of at most :data:`_MATMUL_ROWS`
-    rows. The bits do not change: gemm computes each output row with the same k-ordered
-    multiply-adds whatever the number of rows (checked by
-    ``tests/test_fuzzy_systems.py::test_rows_matmul_equals_matmul_bit_for_bit``). A single row
-    (``m == 1``) goes to gemv in numpy, whose order differs: such inputs, and non-contiguous
-    ones, are left to numpy, and no block has a single row.
-    """
-    if a.ndim < 2 or a.shape[-2] < 2 or not a.flags.c_contiguous:
-        return a @ b
-    rows = a.reshape(-1, a.shape[-1])
-    if len(rows) <= _MATMUL_ROWS:
-        return (rows @ b).reshape(*a.shape[:-1], b.shape[-1])
-    out = np.empty((len(rows), b.shape[-1]))
-    starts = list(range(0, len(rows), _MATMUL_ROWS))
-    if len(rows) - starts[-1] == 1:  # a last block of one row would go to gemv
-        starts[-1] -= 1
-    for start, stop in zip(starts, [*starts[1:], len(rows)], strict=True):
-        np.matmul(rows[start:stop], b, out=out[start:stop])
-    return out.reshape(*a.shape[:-1], b.shape[-1])
-
-
 # --- variables and rules ----------------------------------------------------------------------
 
 
@@ -398,7 +368,7 @@ class _Antecedents:
             d *= self.scale
             d *= d  # the exponents, -log of the grades
             if self.t_norm == "product":
-                exponents = _rows_matmul(d, self.incidence)
+                exponents = numerics.matmul(d, self.incidence)
             else:
                 exponents = np.take(d, self.gather, axis=-1).max(axis=-1)
             if normalised:  # exp(min - e): the strongest rule fires with 1
@@ -411,7 +381,7 @@ class _Antecedents:
                 np.subtract(smallest[..., None], exponents, out=exponents)
             else:
                 np.negative(exponents, out=exponents)
-            return np.exp(exponents, out=exponents)
+            return numerics.exp(exponents, out=exponents)
         grades = self.grades(x)
         gathered = np.take(grades, self.gather, axis=-1)
         f = gathered.prod(axis=-1) if self.t_norm == "product" else gathered.min(axis=-1)
@@ -674,7 +644,7 @@ class IT2System(_RuleSystem):
     def _sides(self, x, out_of_domain):
         """``(..., 2q)``: the left ends, then minus the right ends, fallback where none fire."""
         f = self._antecedents.firing(self._checked_x(x, out_of_domain), normalised=True)
-        sums = _rows_matmul(f, self._matrix)
+        sums = numerics.matmul(f, self._matrix)
         half = sums.shape[-1] // 2
         with np.errstate(divide="ignore", invalid="ignore"):
             ratios = sums[..., :half] / sums[..., half:]  # 0/0 = NaN where a pattern fires nothing
@@ -873,7 +843,7 @@ class T1System(_RuleSystem):
         """
         f = self._antecedents.firing(self._checked_x(x, out_of_domain), normalised=self._cos)
         if self._cos:
-            sums = _rows_matmul(f, self._matrix)
+            sums = numerics.matmul(f, self._matrix)
             q = self.n_outputs
             return np.where(
                 sums[..., q:] > 0, _divide(sums[..., :q], sums[..., q:], 0.0), self._fallback
@@ -897,7 +867,7 @@ class T1System(_RuleSystem):
                     else:
                         implied = np.minimum(activation[:, t : t + 1], mf[t])
                     np.maximum(aggregate, implied, out=aggregate)
-                num, den = aggregate @ num_w, aggregate @ den_w
+                num, den = numerics.matmul(aggregate, np.stack([num_w, den_w], axis=-1)).T
                 value = np.where(den > 0, _divide(num, den, 0.0), self._fallback[o])
                 out[start : start + chunk.shape[0], o] = value
         return out.reshape(*f.shape[:-1], q)

@@ -78,7 +78,7 @@ def plot_run(scenario, run=0, ax=None, *, every=40, title=None, legend=True):
         seen.add(label)
     if title is None:
         s = scenario.summary().iloc[run]
-        end = s.time_to_target_s if s.success else n * res.dt - res.dt
+        end = s.time_to_target_s if s.arrived else n * res.dt - res.dt
         title = f"{scenario.leader} / {scenario.follower}: {s.outcome} at {end:.1f} s"
     ax.set_title(title)
     if legend:

@@ -85,7 +85,7 @@ def plot_success_rate(table, ax=None, *, x=None, confidence=0.95):
     Parameters
     ----------
     table : pandas.DataFrame
-        A sweep's table (or any table with ``leader``, ``follower``, ``success`` and ``x``).
+        A sweep's table (or any table with ``leader``, ``follower``, ``arrived`` and ``x``).
     ax : matplotlib.axes.Axes, optional
         Where to draw.
     x : str, optional
@@ -108,7 +108,7 @@ def plot_success_rate(table, ax=None, *, x=None, confidence=0.95):
     >>> import pandas as pd
     >>> t = pd.DataFrame({"leader": ["it2"] * 4, "follower": ["it2"] * 4,
     ...                   "sensor_noise": [0.0, 0.0, 5.0, 5.0],
-    ...                   "success": [True, True, True, False]})
+    ...                   "arrived": [True, True, True, False]})
     >>> plot_success_rate(t).lines[0].get_ydata().tolist()
     [100.0, 50.0]
     """
@@ -133,7 +133,7 @@ def plot_time_to_target(table, ax=None, *, x=None):
     Parameters
     ----------
     table : pandas.DataFrame
-        A sweep's table (columns ``leader``, ``follower``, ``success``, ``time_to_target_s``
+        A sweep's table (columns ``leader``, ``follower``, ``arrived``, ``time_to_target_s``
         and ``x``).
     ax : matplotlib.axes.Axes, optional
         Where to draw.
@@ -149,7 +149,7 @@ def plot_time_to_target(table, ax=None, *, x=None):
     --------
     >>> import pandas as pd
     >>> t = pd.DataFrame({"leader": ["it2"] * 3, "follower": ["it2"] * 3,
-    ...                   "sensor_noise": [0.0, 0.0, 0.0], "success": [True, True, False],
+    ...                   "sensor_noise": [0.0, 0.0, 0.0], "arrived": [True, True, False],
     ...                   "time_to_target_s": [10.0, 20.0, np.nan]})
     >>> plot_time_to_target(t).lines[0].get_ydata().tolist()
     [15.0]
@@ -157,7 +157,7 @@ def plot_time_to_target(table, ax=None, *, x=None):
     ax = _axes(ax)
     x = sweep_axis(table) if x is None else x
     for label, rows in _lines(table, x):
-        ok = rows[rows["success"]]
+        ok = rows[rows["arrived"]]
         q = ok.groupby(x)["time_to_target_s"].quantile([0.25, 0.5, 0.75]).unstack()
         if q.empty:
             continue
@@ -249,7 +249,7 @@ def save_sweep_figures(table, directory, *, x=None) -> list[Path]:
     >>> import pandas as pd
     >>> t = pd.DataFrame({"env": ["open"] * 2, "leader": ["it2"] * 2,
     ...                   "follower": ["it2"] * 2, "sensor_noise": [0.0, 5.0],
-    ...                   "success": [True, False], "time_to_target_s": [30.0, np.nan],
+    ...                   "arrived": [True, False], "time_to_target_s": [30.0, np.nan],
     ...                   "collisions": [0, 1]})
     >>> with tempfile.TemporaryDirectory() as d:
     ...     [p.name for p in save_sweep_figures(t, d)]
