@@ -40,14 +40,16 @@ __all__ = [
     "run_on_worlds",
     "run_scenario",
     "run_table",
+    "smoothness_ratios",
 ]
 
 #: Summary columns, in order (see :meth:`Scenario.summary`).
 SUMMARY_COLUMNS = (
     "run", "seed", "env", "leader", "follower", "arrived", "arrived_clean", "outcome",
-    "time_to_target_s", "steps", "data_total", "collisions", "robot_collisions", "min_clearance_px",
-    "formation_rmse_px", "path_length_px", "max_abs_omega_rpm", "omega_total_variation_rpm",
-    "omega_rate_rms_rad_s2", "leader_failed", "takeover_time_s", "nonfinite_commands",
+    "time_to_target_s", "steps", "data_total", "collisions", "robot_collisions",
+    "min_clearance_px", "formation_rmse_px", "path_length_px", "max_abs_omega_rpm",
+    "omega_total_variation_rpm", "omega_rate_rms_rad_s2", "leader_failed", "takeover_time_s",
+    "nonfinite_commands",
 )  # fmt: skip
 
 
@@ -480,6 +482,54 @@ def run_table(summary, robots) -> pd.DataFrame:
     if out[order[0]].isna().any():
         raise ValueError("`summary` has runs without robots in `robots`")
     return out
+
+
+def smoothness_ratios(table, *, worlds, first=("it2", "it2"), second=("pid", "pid")):
+    """Compare two formations' turn-rate roughness world by world, leader and follower.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        One row per world and pair (or per run, averaged first): columns ``env``,
+        ``leader``, ``follower`` and, for each role, ``{role}_omega_rate_rms_rad_s2``
+        and optionally ``{role}_omega_total_variation_rpm`` (:func:`run_table`).
+    worlds : sequence of str
+        The worlds, each with one row per pair.
+    first, second : (str, str)
+        The (leader, follower) pairs compared.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per role: ``rms_ratio_min`` and ``rms_ratio_max`` (the range over the worlds
+        of ``first``'s RMS rate of change of the turn rate divided by ``second``'s) and, when
+        the table has total variations, ``tv_ratio_min`` and ``tv_ratio_max`` (``second``'s
+        total variation divided by ``first``'s).
+
+    Raises
+    ------
+    ValueError
+        If a world lacks a row for either pair.
+    """
+    rows = {}
+    for name, (leader, follower) in (("first", first), ("second", second)):
+        sel = table[(table["leader"] == leader) & (table["follower"] == follower)]
+        missing = [w for w in worlds if w not in set(sel["env"])]
+        if missing or sel["env"].duplicated().any():
+            raise ValueError(f"`table` must hold one row of {leader}/{follower} per world, "
+                             f"missing {missing}")  # fmt: skip
+        rows[name] = sel.set_index("env").loc[list(worlds)]
+    out = []
+    for role in ("leader", "follower"):
+        rms = f"{role}_omega_rate_rms_rad_s2"
+        r = rows["first"][rms] / rows["second"][rms]
+        row = {"role": role, "rms_ratio_min": r.min(), "rms_ratio_max": r.max()}
+        tv = f"{role}_omega_total_variation_rpm"
+        if tv in table.columns:
+            t = rows["second"][tv] / rows["first"][tv]
+            row |= {"tv_ratio_min": t.min(), "tv_ratio_max": t.max()}
+        out.append(row)
+    return pd.DataFrame(out).set_index("role")
 
 
 def outcome_rates(summary, *, by=("env", "leader", "follower")) -> pd.DataFrame:

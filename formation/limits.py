@@ -320,6 +320,47 @@ def cpu_emulations(settings=None) -> pd.DataFrame:
     return table
 
 
+def nudged_starts(start, n, *, ulps=1):
+    """Return ``n`` copies of a start pose, the ``k``-th with ``x`` moved ``k * ulps`` ulps up.
+
+    Parameters
+    ----------
+    start : (3,) array_like
+        A start pose ``(x, y, theta)``, px, px, rad.
+    n : int
+        Copies, >= 2; copy 0 is ``start`` itself.
+    ulps : int
+        Step between copies, in units in the last place of ``x``, >= 1.
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+        The starts, for :func:`formation.experiments.run_scenario`'s ``leader_starts``.
+
+    Raises
+    ------
+    ValueError
+        If ``n < 2`` or ``ulps < 1``.
+
+    Examples
+    --------
+    >>> s = nudged_starts([100.0, 300.0, 0.0], 3)
+    >>> float((s[1, 0] - s[0, 0]) / np.spacing(100.0)), float(s[2, 1])
+    (1.0, 300.0)
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
+        raise ValueError(f"`n` must be an integer >= 2, got {n!r}")
+    if isinstance(ulps, bool) or not isinstance(ulps, int) or ulps < 1:
+        raise ValueError(f"`ulps` must be an integer >= 1, got {ulps!r}")
+    starts = np.tile(np.asarray(start, dtype=float), (n, 1))
+    for k in range(1, n):
+        x = starts[k - 1, 0]
+        for _ in range(ulps):
+            x = np.nextafter(x, np.inf)
+        starts[k, 0] = x
+    return starts
+
+
 def start_sensitivity(env, *, leader, follower, n=10, ulps=1, t_max=None) -> pd.DataFrame:
     """Run one scenario ``n`` times from starts that differ by a few ulps: how chaotic it is.
 
@@ -360,17 +401,7 @@ def start_sensitivity(env, *, leader, follower, n=10, ulps=1, t_max=None) -> pd.
     from formation.sim import SimConfig
     from formation.world import load_world
 
-    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
-        raise ValueError(f"`n` must be an integer >= 2, got {n!r}")
-    if isinstance(ulps, bool) or not isinstance(ulps, int) or ulps < 1:
-        raise ValueError(f"`ulps` must be an integer >= 1, got {ulps!r}")
-    start = np.asarray(load_world(env).start, dtype=float)
-    starts = np.tile(start, (n, 1))
-    for k in range(1, n):
-        x = starts[k - 1, 0]
-        for _ in range(ulps):
-            x = np.nextafter(x, np.inf)
-        starts[k, 0] = x
+    starts = nudged_starts(load_world(env).start, n, ulps=ulps)
     config = None if t_max is None else SimConfig(t_max=t_max)
     sc = run_scenario(env, leader=leader, follower=follower, seeds=[0] * n, config=config,
                       leader_starts=starts)  # fmt: skip

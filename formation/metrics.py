@@ -64,6 +64,8 @@ from formation.sensors import SensorModel
 __all__ = [
     "FAILURE_OUTCOMES",
     "RAD_S_TO_RPM",
+    "alternation",
+    "avoidance_commands",
     "batch_statistics",
     "claim_only_it2",
     "cycle_samples",
@@ -86,6 +88,7 @@ __all__ = [
     "table2_runs",
     "turn_rate_statistics",
     "wilson_interval",
+    "window_summary",
 ]
 
 #: Revolutions per minute in one radian per second: rpm = rad/s * 60 / (2 pi).
@@ -100,6 +103,140 @@ def _time_first(name, value, *, dtype=float, min_len=1):
             f"got shape {arr.shape}"
         )
     return arr
+
+
+def alternation(values):
+    """Measure how a recorded command alternates from one control period to the next.
+
+    Parameters
+    ----------
+    values : (T, ...) array_like
+        A command over ``T >= 3`` consecutive control periods, time first.
+
+    Returns
+    -------
+    reversal_share : ndarray, shape (...)
+        The share of the ``T - 2`` pairs of consecutive steps whose changes have opposite
+        signs: 1 for a command that goes up and down every period (a period-2 oscillation),
+        whatever its mean; about 0 for a smooth one.
+    median_step : ndarray, shape (...)
+        The median of ``|values[k + 1] - values[k]|``.
+
+    Raises
+    ------
+    ValueError
+        If there are fewer than three samples.
+
+    Examples
+    --------
+    >>> share, step = alternation([10.4, 8.0, 10.2, 7.8, 10.0])
+    >>> float(share), round(float(step), 2)
+    (1.0, 2.3)
+    """
+    x = _time_first("values", values, min_len=3)
+    step = np.diff(x, axis=0)
+    reversals = step[1:] * step[:-1] < 0
+    return reversals.mean(axis=0), np.median(np.abs(step), axis=0)
+
+
+def avoidance_commands(result, *, robot, below_px, fast_px_s):
+    """Tabulate a robot's commanded velocity while an obstacle is within ``below_px``.
+
+    Parameters
+    ----------
+    result : formation.sim.SimResult
+        A recorded simulation.
+    robot : int
+        The robot.
+    below_px : float
+        A step counts when the robot's nearest reading is below this, px (pure avoidance:
+        one robot diameter, 35 px, is where the arbitration's goal weight is 0).
+    fast_px_s : float
+        The velocity counted as fast, px/s.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per run: ``steps`` (the steps that count, while the robot could move),
+        ``median_v_px_s`` and ``max_v_px_s`` (its commanded velocity over them; NaN when
+        none counts) and ``fast_share`` (the share of them with a command of at least
+        ``fast_px_s``).
+
+    Raises
+    ------
+    ValueError
+        If ``result`` holds no trajectories or ``robot`` is out of range.
+    """
+    if result.poses.size == 0:
+        raise ValueError("`result` must hold trajectories (record=True)")
+    n = result.commands.shape[2]
+    if not (isinstance(robot, int) and 0 <= robot < n):
+        raise ValueError(f"`robot` must be an index below {n}, got {robot!r}")
+    t = result.commands.shape[0]
+    nearest = result.ranges[:t, :, robot].min(axis=-1)
+    moving = result.present[:t, :, robot] & ~result.crashed[:t, :, robot]
+    live = np.arange(t)[:, None] < result.steps[None, :]
+    keep = (nearest < below_px) & moving & live
+    v = result.commands[:, :, robot, 0]
+    rows = []
+    for r in range(v.shape[1]):
+        sel = v[keep[:, r], r]
+        rows.append(
+            {
+                "run": r,
+                "steps": len(sel),
+                "median_v_px_s": float(np.median(sel)) if len(sel) else math.nan,
+                "max_v_px_s": float(sel.max()) if len(sel) else math.nan,
+                "fast_share": float(np.mean(sel >= fast_px_s)) if len(sel) else math.nan,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def window_summary(result, *, run, robot, start_s, end_s):
+    """Summarise what one robot read and did over a window of a recorded run.
+
+    Parameters
+    ----------
+    result : formation.sim.SimResult
+        A recorded simulation.
+    run, robot : int
+        The run and the robot.
+    start_s, end_s : float
+        The window, s: the samples at ``start_s <= t <= end_s``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per quantity, indexed by ``quantity``: ``v (px/s)``, ``omega (rad/s)`` (what
+        the robot applied over the step ending at each sample) and ``left``, ``front``,
+        ``right (px)`` (its readings); columns ``min``, ``median``, ``max`` and ``samples``.
+
+    Raises
+    ------
+    ValueError
+        If the result holds no trajectories, an index is out of range or the window holds
+        no sample of the run.
+    """
+    if result.poses.size == 0:
+        raise ValueError("`result` must hold trajectories (record=True)")
+    _, r_n, n = result.poses.shape[:3]
+    for name, value, size in (("run", run, r_n), ("robot", robot, n)):
+        if not (isinstance(value, int) and 0 <= value < size):
+            raise ValueError(f"`{name}` must be an index below {size}, got {value!r}")
+    t = np.arange(result.steps[run] + 1) * result.dt
+    k = np.flatnonzero((t >= start_s - 1e-9) & (t <= end_s + 1e-9))
+    if not len(k):
+        raise ValueError(f"the window [{start_s}, {end_s}] s holds no sample of run {run}")
+    series = {"v (px/s)": result.velocity[k, run, robot, 0],
+              "omega (rad/s)": result.velocity[k, run, robot, 1]}  # fmt: skip
+    names = ("left", "front", "right")
+    for i in range(result.ranges.shape[-1]):
+        label = names[i] if result.ranges.shape[-1] == 3 else f"sensor {i}"
+        series[f"{label} (px)"] = result.ranges[k, run, robot, i]
+    rows = [{"quantity": q, "min": float(x.min()), "median": float(np.median(x)),
+             "max": float(x.max()), "samples": len(x)} for q, x in series.items()]  # fmt: skip
+    return pd.DataFrame(rows).set_index("quantity")
 
 
 def turn_rate_statistics(omega, active, *, dt):

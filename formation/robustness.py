@@ -58,6 +58,8 @@ __all__ = [
     "jittered_worlds",
     "mcnemar_exact",
     "newcombe_interval",
+    "paired_differences",
+    "paired_outcomes",
     "process_pool",
     "run_grid",
     "start_jitter",
@@ -300,7 +302,8 @@ def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor
     actuator_noise : sequence of float
         Relative standard deviations of the actuators' noise.
     fou_scale : sequence of float
-        Widths of the IT2 footprints of uncertainty (× the paper's; 0: type-1 sets).
+        Widths of the IT2 footprints of uncertainty, as multiples of ours (one robot radius on
+        the inputs' means, errata F2); 0: type-1 sets.
     leader_fails_at : float, optional
         Time of a leader failure ("stop"), s.
     conditions : sequence of (float, float, float), optional
@@ -823,6 +826,131 @@ def check_completes_after_failure(table, *, pair, env=None, majority=0.5,
                    f"allowed) against {majority:g}",
                    statistic=k / n, p_value=math.nan, ci=(lo, hi), n=n,
                    outcome=outcome)  # fmt: skip
+
+
+def paired_outcomes(table, *, first, second, by=("sensor_noise",), column="arrived"):
+    """Count, per level, the paired runs two pairs both, only one, or neither completed.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A :func:`run_grid` table holding both pairs.
+    first, second : str
+        The pairs compared (``"leader/follower"``).
+    by : sequence of str
+        Columns of the table to split on (a noise level, a world).
+    column : {"arrived", "arrived_clean"}
+        What counts as success: arrival with collisions allowed, or a clean arrival.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per level: ``n`` (paired runs), ``both``, ``only_first``, ``only_second``,
+        ``neither`` and ``p_value`` (:func:`mcnemar_exact` of the two discordant counts).
+
+    Raises
+    ------
+    ValueError
+        If the pairs share no run.
+
+    Notes
+    -----
+    Runs are paired on world, jittered world, seed and every condition (the runs of a cell
+    meet the same worlds and starts). Runs that share a jittered world are not independent:
+    the p-values treat them as if they were, so they overstate the evidence (see the
+    robustness chapter).
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"pair": ["a"] * 4 + ["b"] * 4, "env": "open",
+    ...     "sensor_noise": 0.0, "sensor_dropout": 0.0, "actuator_noise": 0.0,
+    ...     "fou_scale": 1.0, "seed": [0, 1, 2, 3] * 2,
+    ...     "arrived": [True, True, False, False, True, False, True, False]})
+    >>> paired_outcomes(t, first="a", second="b")[["n", "both", "only_first", "only_second"]]
+       n  both  only_first  only_second
+    0  4     1           1            1
+    """
+    if column not in ("arrived", "arrived_clean"):
+        raise ValueError(f"`column` must be 'arrived' or 'arrived_clean', got {column!r}")
+    a, b = _paired(table, first, second, column)
+    pairs = pd.DataFrame({"a": a.to_numpy(dtype=bool), "b": b.to_numpy(dtype=bool)},
+                         index=a.index).reset_index()  # fmt: skip
+    rows = []
+    for level, g in pairs.groupby(list(by), sort=True):
+        both = int((g["a"] & g["b"]).sum())
+        only_a, only_b = int((g["a"] & ~g["b"]).sum()), int((~g["a"] & g["b"]).sum())
+        level = level if isinstance(level, tuple) else (level,)
+        rows.append({**dict(zip(by, level, strict=True)), "n": len(g), "both": both,
+                     "only_first": only_a, "only_second": only_b,
+                     "neither": len(g) - both - only_a - only_b,
+                     "p_value": mcnemar_exact(only_a, only_b)})  # fmt: skip
+    return pd.DataFrame(rows)
+
+
+def paired_differences(table, *, factor, value, baseline, measures, by=("env",)):
+    """Compare runs at one level of a factor with the same runs at a baseline level.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        A :func:`run_grid` table.
+    factor : str
+        The column that varies (``"fou_scale"``, ``"sensor_noise"``...).
+    value, baseline : float
+        The level compared and the baseline level.
+    measures : sequence of str
+        Per-run measures; a run's difference is taken where both values are finite
+        (``time_to_target_s`` is finite only for runs that arrived).
+    by : sequence of str
+        Columns to split on.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per group and measure: ``measure``, ``n`` (paired runs with both values),
+        ``median_difference`` (value minus baseline) and ``p_value`` (two-sided Wilcoxon
+        signed-rank, :func:`scipy.stats.wilcoxon`; 1 when every difference is 0).
+
+    Raises
+    ------
+    ValueError
+        If either level is missing.
+
+    Notes
+    -----
+    As in :func:`paired_outcomes`, runs that share a jittered world are counted as
+    independent: the p-values overstate the evidence.
+
+    Examples
+    --------
+    >>> t = pd.DataFrame({"pair": "a", "env": "open", "sensor_noise": 0.0,
+    ...     "sensor_dropout": 0.0, "actuator_noise": 0.0, "seed": list(range(6)) * 2,
+    ...     "fou_scale": [0.0] * 6 + [1.0] * 6, "time_to_target_s": [50.0] * 6 + [40.0] * 6})
+    >>> r = paired_differences(t, factor="fou_scale", value=1.0, baseline=0.0,
+    ...                        measures=["time_to_target_s"])
+    >>> int(r["n"].iloc[0]), float(r["median_difference"].iloc[0])
+    (6, -10.0)
+    """
+    keys = [k for k in ["pair", *_PAIR_KEYS] if k != factor]
+    at = {}
+    for level in (value, baseline):
+        rows = table[table[factor] == level]
+        if rows.empty:
+            raise ValueError(f"`table` has no runs with {factor} = {level!r}")
+        at[level] = rows.set_index(keys)
+    out = []
+    for measure in measures:
+        a, b = at[value][measure].align(at[baseline][measure], join="inner")
+        frame = pd.DataFrame({"d": a - b}).reset_index()
+        for level, g in frame.groupby(list(by), sort=False):
+            d = g["d"].to_numpy(dtype=float)
+            d = d[np.isfinite(d)]
+            p = float(stats.wilcoxon(d).pvalue) if np.any(d != 0) else 1.0
+            level = level if isinstance(level, tuple) else (level,)
+            out.append({**dict(zip(by, level, strict=True)), "measure": measure, "n": len(d),
+                        "median_difference": float(np.median(d)) if len(d) else math.nan,
+                        "p_value": p})  # fmt: skip
+    return pd.DataFrame(out).astype({"n": np.int64})
 
 
 #: The per-run measures :func:`cell_table` averages, besides the success rate.

@@ -323,6 +323,8 @@ class StoredGrid:
     identical : bool
         True if the checked runs were identical, bit for bit; False for a table used after a
         statistical check (this machine breaks the contract) or recomputed.
+    seconds : float
+        How long the stored table took to make (from its description), s; NaN if recomputed.
     """
 
     name: str
@@ -331,6 +333,7 @@ class StoredGrid:
     checked: int
     reason: str = ""
     identical: bool = True
+    seconds: float = float("nan")
 
     def __str__(self) -> str:
         n = self.table.groupby(["env", "pair", "sensor_noise", "sensor_dropout",
@@ -362,11 +365,13 @@ def _agreement(stored, fresh) -> tuple[float, str]:
     return smallest, "; ".join(parts)
 
 
-def _stored_engine(directory, name) -> str | None:
+def _about(directory, name) -> dict:
+    """A stored table's description (``NAME.json``), or {} if unreadable."""
     try:
-        return json.loads(_files(directory, name)[1].read_text()).get("engine")
-    except (OSError, ValueError, AttributeError):
-        return None
+        about = json.loads(_files(directory, name)[1].read_text())
+    except (OSError, ValueError):
+        return {}
+    return about if isinstance(about, dict) else {}
 
 
 def _read(directory, name, spec) -> tuple[pd.DataFrame | None, str]:
@@ -500,10 +505,12 @@ def stored_grids(names=None, *, path=None, check_runs=50, executor=None,
         if table is not None:
             head = _sorted(table[table["run"] < check_runs])
             diff = _difference(head, fresh[name])
+            made_in = float(_about(directory, name).get("seconds", float("nan")))
             if not diff:
-                out[name] = StoredGrid(name, table, stored=True, checked=len(fresh[name]))
+                out[name] = StoredGrid(name, table, stored=True, checked=len(fresh[name]),
+                                       seconds=made_in)  # fmt: skip
                 continue
-            if _stored_engine(directory, name) == engine:  # same code: this machine differs
+            if _about(directory, name).get("engine") == engine:  # same code, other bits
                 p, said = _agreement(head, fresh[name])
                 if p >= CONTRACT_P:
                     why = f"first difference: {diff}; {said}"
@@ -511,7 +518,8 @@ def stored_grids(names=None, *, path=None, check_runs=50, executor=None,
                                   f"this machine ({why}); the stored table is used",
                                   ContractWarning, stacklevel=2)  # fmt: skip
                     out[name] = StoredGrid(name, table, stored=True, checked=len(fresh[name]),
-                                           reason=why, identical=False)  # fmt: skip
+                                           reason=why, identical=False,
+                                           seconds=made_in)  # fmt: skip
                     continue
                 reason = f"this machine's runs disagree with the stored ones ({said})"
             else:
@@ -520,7 +528,7 @@ def stored_grids(names=None, *, path=None, check_runs=50, executor=None,
                       f"grids {path}` refreshes the stored tables)",
                       StaleGridWarning, stacklevel=2)  # fmt: skip
         out[name] = StoredGrid(name, _run(grids[name], executor=executor), stored=False,
-                               checked=0, reason=reason)  # fmt: skip
+                               checked=0, reason=reason, identical=False)  # fmt: skip
     return out
 
 

@@ -17,6 +17,8 @@ from formation.robustness import (
     jittered_worlds,
     mcnemar_exact,
     newcombe_interval,
+    paired_differences,
+    paired_outcomes,
     run_grid,
     start_jitter,
 )
@@ -319,3 +321,40 @@ def test_cell_table_counts_time_only_over_successes():
     assert math.isnan(c["time_to_target_s"].iloc[1])
     assert c["collisions"].tolist() == [1.0, 1.0]
     assert c["clean_rate"].tolist() == [0.5, 0.0]
+
+
+def _two_pairs(first, second, *, level=0.0):
+    n = len(first)
+    return pd.DataFrame({"pair": ["a"] * n + ["b"] * n, "env": "open", "sensor_noise": level,
+                         "sensor_dropout": 0.0, "actuator_noise": 0.0, "fou_scale": 1.0,
+                         "seed": list(range(n)) * 2, "arrived": [*first, *second]})  # fmt: skip
+
+
+def test_paired_outcomes_counts_by_hand():
+    # 10 pairs at level 0: both 4, only a 5, only b 0, neither 1 -> McNemar p = 2 / 2**5
+    t = pd.concat([_two_pairs([True] * 9 + [False], [True] * 4 + [False] * 6),
+                   _two_pairs([False, True], [True, True], level=10.0)])  # fmt: skip
+    got = paired_outcomes(t, first="a", second="b")
+    assert got[["sensor_noise", "n", "both", "only_first", "only_second", "neither"]
+               ].values.tolist() == [[0.0, 10, 4, 5, 0, 1], [10.0, 2, 1, 0, 1, 0]]  # fmt: skip
+    assert math.isclose(got["p_value"].iloc[0], 2 / 2**5)
+    assert got["p_value"].iloc[1] == 1.0
+    with pytest.raises(ValueError, match="`column` must be"):
+        paired_outcomes(t, first="a", second="b", column="success")
+
+
+def test_paired_differences_pairs_runs_and_skips_missing_values():
+    rng = np.random.default_rng(0)
+    base = rng.uniform(40, 60, 30)
+    t = pd.DataFrame({"pair": "a", "env": "open", "sensor_noise": 0.0, "sensor_dropout": 0.0,
+                      "actuator_noise": 0.0, "seed": list(range(30)) * 2,
+                      "fou_scale": [0.0] * 30 + [1.0] * 30,
+                      "time_to_target_s": [*base, *(base - 5.0)]})  # fmt: skip
+    t.loc[3, "time_to_target_s"] = np.nan  # a run that did not arrive at the baseline
+    got = paired_differences(t, factor="fou_scale", value=1.0, baseline=0.0,
+                             measures=["time_to_target_s"])  # fmt: skip
+    row = got.iloc[0]
+    assert row["n"] == 29 and math.isclose(row["median_difference"], -5.0)
+    assert row["p_value"] < 1e-5  # 29 differences of the same sign: 2 / 2**29 exact
+    with pytest.raises(ValueError, match=r"no runs with fou_scale = 2\.0"):
+        paired_differences(t, factor="fou_scale", value=2.0, baseline=0.0, measures=["x"])

@@ -32,7 +32,7 @@ _AXIS_LABELS = {
     "sensor_noise": "sensor noise σ (px)",
     "sensor_dropout": "sensor dropout probability",
     "actuator_noise": "actuator noise (relative σ)",
-    "fou_scale": "FOU width (× the paper's)",
+    "fou_scale": "FOU width (× ±17.5 px, errata F2)",
 }
 
 # Configuration fields that never name a line: the x axis picks one of NOISE_AXES, the world
