@@ -19,9 +19,14 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from formation.bench import benchmark_arguments, format_report, jit_seconds, time_simulation  # noqa: E402
 from formation.controllers import make_controllers  # noqa: E402
 from formation.sim import SimConfig  # noqa: E402
+from formation.studies.bench import (  # noqa: E402
+    benchmark_arguments,
+    format_report,
+    jit_seconds,
+    time_simulation,
+)
 from formation.world import load_world  # noqa: E402
 
 

@@ -9,7 +9,7 @@ The baseline is the same code path, ``simulate``, called once per run in a Pytho
 user without batching would write). Robot-steps are counted from the steps each run actually
 took (``summary().steps`` times the number of robots).
 
-The timing helpers are :mod:`formation.bench`'s. The compiled sensing kernel is warmed up
+The timing helpers are :mod:`formation.studies.bench`'s. The compiled sensing kernel is warmed up
 before timing; ``benchmarks/bench_controllers.py`` prints its cold-start (compile) time.
 
 Run with ``.venv/bin/python benchmarks/bench_sim.py`` (about a minute); ``--quick`` for a
@@ -21,9 +21,9 @@ import os
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from formation.bench import benchmark_arguments, format_report, time_simulation  # noqa: E402
 from formation.sensors import SensorModel  # noqa: E402
 from formation.sim import ConstantController, SimConfig  # noqa: E402
+from formation.studies.bench import benchmark_arguments, format_report, time_simulation  # noqa: E402
 from formation.world import load_world  # noqa: E402
 
 

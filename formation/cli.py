@@ -7,12 +7,13 @@ The same arguments give the same files, byte for byte. A bad argument exits with
 and a one-line message naming it; a finished command exits 0 whether or not the robots
 succeeded.
 
-``python -m formation sweep CONFIG.toml --out DIR`` runs a sweep (:mod:`formation.sweep`) on
+``python -m formation sweep CONFIG.toml --out DIR`` runs a sweep (:mod:`formation.studies.sweep`)
+on
 a local process pool with a progress bar; run again, it finishes the missing chunks. An
 interrupted sweep (Ctrl-C) keeps its finished chunks and exits 130. ``python -m formation
 plot DIR`` writes a sweep's standard figures into DIR as PNG files. ``python -m formation
 grids GRIDS.toml`` runs the robustness grids of a grid file in full and stores their tables
-beside it (:mod:`formation.stored`).
+beside it (:mod:`formation.studies.stored`).
 """
 
 import argparse
@@ -21,13 +22,12 @@ import io
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
-from formation import __version__
+from formation._version import __version__
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.fuzzy import RULE_READINGS
-from formation.shapes import SHAPES
+from formation.sim.config import SHAPES
 
 __all__ = ["build_parser", "main", "run_in_process"]
 
@@ -184,7 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     plot.set_defaults(subparser=plot)
 
     grids = sub.add_parser("grids", help="run a grid file's robustness grids in full and store "
-                                         "their tables (formation.stored)")  # fmt: skip
+                                         "their tables (formation.studies.stored)")  # fmt: skip
     grids.add_argument("config", type=Path, metavar="GRIDS.toml",
                        help="grid file (see data/robustness/grids.toml)")  # fmt: skip
     grids.add_argument("--only", action="append", default=None, metavar="NAME",
@@ -199,65 +199,67 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _write_csv_atomically(frame, path):
-    """Write a CSV to a temporary name in the same folder, then rename it into place."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", newline="") as handle:
-            frame.to_csv(handle, index=False, lineterminator="\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+#: The command line's option for each field of a scenario (its messages name the field).
+_OPTIONS = {"env": "--env", "leader": "--leader", "follower": "--follower",
+            "sensor_noise": "--sensor-noise", "actuator_noise": "--actuator-noise",
+            "leader_fails_at": "--leader-fails-at", "leader_failure": "--leader-failure",
+            "rules": "--rules", "n_followers": "--followers", "shape": "--formation",
+            "t_max": "--t-max"}  # fmt: skip
+
+
+def _scenario_error(err) -> str:
+    """A Scenario's error as the command line's: ``argument --option: <the same message>``."""
+    text = _one_line(err)
+    for field, option in _OPTIONS.items():
+        if text.startswith(f"`{field}`"):
+            return f"argument {option}: {text}"
+    return text
 
 
 def _run(args, parser) -> int:
-    from dataclasses import replace
+    from formation.studies._execution import write_atomically
+    from formation.studies.scenario import Scenario
 
-    from formation.experiments import run_scenario
-    from formation.sim import SimConfig
-    from formation.world import world_names
-
-    env = args.env
-    if not env.endswith(".toml") and env not in world_names():
-        known = ", ".join(world_names())
-        parser.error(f"argument --env: unknown environment {env!r} (known: {known}, or a .toml)")
-    if env.endswith(".toml") and not Path(env).is_file():
-        parser.error(f"argument --env: no such file {env!r}")
+    try:
+        scenario = Scenario(
+            env=args.env, leader=args.leader, follower=args.follower,
+            sensor_noise=args.sensor_noise, actuator_noise=args.actuator_noise,
+            leader_fails_at=args.leader_fails_at, leader_failure=args.leader_failure,
+            rules=args.rules, takeover=not args.no_takeover, n_followers=args.followers,
+            shape=args.formation, t_max=args.t_max,
+        )  # fmt: skip
+    except (TypeError, ValueError) as err:  # the same message as sweep files and the API
+        parser.error(_scenario_error(err))
     existing = args.out
     while not existing.exists() and existing != existing.parent:
         existing = existing.parent
     if not (existing.is_dir() and os.access(existing, os.W_OK)):
         parser.error(f"argument --out: cannot create a folder under {str(existing)!r}")
     try:
-        scenario = run_scenario(
-            env, leader=args.leader, follower=args.follower,
-            seeds=range(args.seed, args.seed + args.runs),
-            config=replace(SimConfig(), t_max=args.t_max), sensor_noise=args.sensor_noise,
-            actuator_noise=args.actuator_noise, leader_fails_at=args.leader_fails_at,
-            leader_failure=args.leader_failure, rules=args.rules,
-            takeover=not args.no_takeover, record=args.runs == 1,
-            shape=args.formation, n_followers=args.followers,
-        )  # fmt: skip
+        result = scenario.run(range(args.seed, args.seed + args.runs), record=args.runs == 1)
     except ValueError as err:  # a malformed environment file, or a bad combination
         if "`start_poses`" in str(err):  # the formation does not fit the world at its start
             parser.error(f"argument --followers: the {args.formation} of {args.followers} "
-                         f"does not fit {env!r}: {err}")  # fmt: skip
+                         f"does not fit {args.env!r}: {err}")  # fmt: skip
         parser.error(f"argument --env: {err}" if ".toml" in str(err) else str(err))
     out = args.out
+
+    def csv(frame):
+        return frame.to_csv(index=False, lineterminator="\n")
+
     try:
         out.mkdir(parents=True, exist_ok=True)
         # The summary goes last: once it is there, every file of the run is complete. A
         # trajectory left by an earlier single run would pass for this batch's: removed.
         if args.runs == 1:
-            _write_csv_atomically(scenario.trajectory(0), out / "trajectory.csv")
+            write_atomically(out / "trajectory.csv", csv(result.trajectory(0)))
         else:
             (out / "trajectory.csv").unlink(missing_ok=True)
-        _write_csv_atomically(scenario.summary(), out / "summary.csv")
+        write_atomically(out / "summary.csv", csv(result.summary()))
     except OSError as err:
         parser.error(f"argument --out: cannot write to {str(out)!r}: {err.strerror or err}")
-    s = scenario.summary()
-    print(f"{args.runs} run(s) of {env}: {int(s.arrived.sum())} reached the target; "
+    s = result.summary()
+    print(f"{args.runs} run(s) of {args.env}: {int(s.arrived.sum())} reached the target; "
           f"wrote {out / 'summary.csv'}")  # fmt: skip
     return 0
 
@@ -267,7 +269,7 @@ def _one_line(err) -> str:
 
 
 def _sweep(args, parser) -> int:
-    from formation.sweep import (
+    from formation.studies.sweep import (
         InProcessExecutor,
         SweepDirectoryError,
         load_sweep,
@@ -306,7 +308,7 @@ def _sweep(args, parser) -> int:
 
 
 def _plot(args, parser) -> int:
-    from formation.sweep import SweepDirectoryError, load_results, read_manifest
+    from formation.studies.sweep import SweepDirectoryError, load_results, read_manifest
 
     try:
         table = load_results(args.directory)
@@ -327,8 +329,8 @@ def _plot(args, parser) -> int:
 
 
 def _grids(args, parser) -> int:
-    from formation.robustness import process_pool
-    from formation.stored import compute_grids, load_grids
+    from formation.studies.robustness import process_pool
+    from formation.studies.stored import compute_grids, load_grids
 
     try:
         known = load_grids(args.config)

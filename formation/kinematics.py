@@ -36,14 +36,18 @@ __all__ = [
     "dok_control",
     "dok_rollout",
     "follower_error",
+    "follower_error_unchecked",
     "follower_pose_from_separation_bearing",
+    "follower_start_pose",
     "formation_rates",
     "offset_point",
     "offset_point_velocity",
     "relative_offset",
     "relative_offset_rate",
     "separation_bearing",
+    "separation_bearing_unchecked",
     "unicycle_step",
+    "unicycle_step_unchecked",
     "unicycle_velocity",
     "wrap_angle",
 ]
@@ -231,11 +235,15 @@ def unicycle_step(pose, *, v, omega, dt):
     v = _finite("v", v)
     omega = _finite("omega", omega)
     _batch_shape({"pose": pose.shape[:-1], "v": v.shape, "omega": omega.shape, "dt": dt.shape})
-    return _unicycle_step(pose, v, omega, dt)
+    return unicycle_step_unchecked(pose, v, omega, dt)
 
 
-def _unicycle_step(pose, v, omega, dt):
-    """:func:`unicycle_step` on float arrays already checked (the simulator's hot loop)."""
+def unicycle_step_unchecked(pose, v, omega, dt):
+    """Return :func:`unicycle_step` of float arrays already checked (the simulator's hot loop).
+
+    The same exact arc (Eq. 2 of [1]_) without validation: ``pose (..., 3)``, ``v``, ``omega``
+    broadcast against ``pose[..., 0]``, ``dt`` in s.
+    """
     x, y, theta = pose[..., 0], pose[..., 1], pose[..., 2]
     half_turn = 0.5 * omega * dt
     chord = v * dt * numerics.sinc(half_turn / np.pi)  # numerics.sinc(u) = sin(pi u) / (pi u)
@@ -391,11 +399,24 @@ def separation_bearing(leader_pose, follower_pose, *, b):
     >>> float(a), float(phi)
     (40.0, 3.141592653589793)
     """
-    return _separation_bearing(*_pair_args(leader_pose, follower_pose, b))
+    return separation_bearing_unchecked(*_pair_args(leader_pose, follower_pose, b))
 
 
-def _separation_bearing(leader_pose, follower_pose, b):
-    """:func:`separation_bearing` of float arrays already checked (no validation)."""
+def separation_bearing_unchecked(leader_pose, follower_pose, b):
+    """:func:`separation_bearing` (Eqs 7-10) without validation, for the simulator's arrays.
+
+    Parameters
+    ----------
+    leader_pose, follower_pose : ndarray
+        Float arrays of shape ``(..., 3)`` that broadcast together; not checked.
+    b : ndarray
+        Offset in px, broadcast against the leading axes; not checked.
+
+    Returns
+    -------
+    a, phi : ndarray
+        As :func:`separation_bearing`, bit for bit; garbage in, garbage out.
+    """
     # (-a_mnx, -a_mny): from the leader's centre to the follower's offset point.
     d = -_relative_offset(leader_pose, follower_pose, b)
     a = numerics.hypot(d[..., 0], d[..., 1])
@@ -457,10 +478,54 @@ def follower_pose_from_separation_bearing(leader_pose, *, a, phi, theta_n, b):
     theta_m, a, phi, theta_n, b = _broadcast(
         {"leader_pose": leader_pose[..., 2], "a": a, "phi": phi, "theta_n": theta_n, "b": b}
     )
-    centre = (
+    centre = _follower_centre(leader_pose, a, phi, theta_m, theta_n, b)
+    return np.concatenate([centre, wrap_angle(theta_n)[..., None]], axis=-1)
+
+
+def _follower_centre(leader_pose, a, phi, theta_m, theta_n, b):
+    """The follower's centre of Eq. 6 (Eq. 5 at ``theta_n = theta_m``), checked inputs."""
+    return (
         leader_pose[..., :2] + a[..., None] * _unit(phi + theta_m) - b[..., None] * _unit(theta_n)
     )
-    return np.concatenate([centre, wrap_angle(theta_n)[..., None]], axis=-1)
+
+
+def follower_start_pose(leader_pose, *, a, phi, b):
+    """Place a follower so that its offset point sits at ``(a, phi)`` from its leader.
+
+    Parameters
+    ----------
+    leader_pose : (..., 3) array_like
+        The leader's pose ``(x, y, theta_m)`` in px, px, rad.
+    a : array_like
+        Distance from the leader's centre to the follower's offset point, px.
+    phi : array_like
+        Bearing of that point from the leader's heading, rad.
+    b : array_like
+        How far the offset point lies ahead of the follower's centre, px.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The follower's pose, its heading the leader's, unwrapped (the simulator's start
+        poses and the world files' checks place followers with it).
+
+    Notes
+    -----
+    Eq. 5 of [1]_, the same centre as :func:`desired_follower_pose` (one formula,
+    :func:`follower_pose_from_separation_bearing` at :math:`\\theta_n = \\theta_m`), without
+    validation and with the leader's heading as given rather than wrapped.
+
+    Examples
+    --------
+    >>> follower_start_pose([100.0, 300.0, 0.0], a=60.0, phi=np.pi, b=10.0).round(9)
+    array([ 30., 300.,   0.])
+    """
+    pose = np.asarray(leader_pose, dtype=float)
+    a, phi, b = (np.asarray(v, dtype=float) for v in (a, phi, b))
+    th = pose[..., 2]
+    th = np.broadcast_to(th, np.broadcast_shapes(th.shape, a.shape, phi.shape, b.shape))
+    centre = _follower_centre(pose, a, phi, th, th, b)
+    return np.concatenate([centre, th[..., None]], axis=-1)
 
 
 def desired_follower_pose(leader_pose, *, a_d, phi_d, b):
@@ -778,11 +843,22 @@ def follower_error(*, a, phi, a_d, phi_d, theta_m, theta_n):
             "phi_d": _finite("phi_d", phi_d),
         }
     )
-    return _follower_error(a, phi, a_d, phi_d, theta_m, theta_n)
+    return follower_error_unchecked(a, phi, a_d, phi_d, theta_m, theta_n)
 
 
-def _follower_error(a, phi, a_d, phi_d, theta_m, theta_n):
-    """:func:`follower_error` of float arrays already checked and broadcast together."""
+def follower_error_unchecked(a, phi, a_d, phi_d, theta_m, theta_n):
+    """:func:`follower_error` (Eqs 15-16) without validation, for the simulator's arrays.
+
+    Parameters
+    ----------
+    a, phi, a_d, phi_d, theta_m, theta_n : ndarray
+        Float arrays of one shape; not checked nor broadcast.
+
+    Returns
+    -------
+    ndarray
+        Shape ``(..., 3)``, as :func:`follower_error` bit for bit.
+    """
     rel = theta_m - theta_n
     # Eq. 16, second form: R(theta_n)^T e(alpha) = e(alpha - theta_n).
     e_xy = a_d[..., None] * _unit(phi_d + rel) - a[..., None] * _unit(phi + rel)

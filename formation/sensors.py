@@ -18,6 +18,10 @@ Conventions of this package:
   separate mask and its value set to the maximum range (never NaN), so a controller that
   ignores the mask sees "nothing nearer"; one that reads the mask can tell the two apart.
 
+Why robots collide: :func:`disc_view` gives where one robot's disc lies in another's field of
+view and :func:`disc_in_view` whether any sensor ray meets it (the sensors see only within 45
+degrees of the heading).
+
 References
 ----------
 .. [1] B. Tutuko, S. Nurmaini, Saparudin, G. F. Fitriana, "Enhancement of Non-Holonomic
@@ -31,14 +35,20 @@ from functools import cached_property
 import numpy as np
 
 from formation import constants, numerics
-from formation.world import _cast, _compile
+from formation.kinematics import wrap_angle
+from formation.world.geometry import cast_rays, compile_geometry
 
 __all__ = [
     "SENSOR_NAMES",
     "SensorModel",
+    "cast_ranges",
+    "cast_ranges_reference",
     "corrupt_ranges",
+    "disc_in_view",
+    "disc_view",
     "draw_sensor_noise",
     "read_ranges",
+    "robot_hits",
     "sensor_directions",
 ]
 
@@ -180,7 +190,7 @@ def sensor_directions(poses, *, sensor=SensorModel()):
     return np.stack([numerics.cos(ang), numerics.sin(ang)], axis=-1)
 
 
-def _robot_hits(xt, yt, present_t, dx, dy, radius):
+def robot_hits(xt, yt, present_t, dx, dy, radius):
     """Distance from each robot's centre along its rays to the other robots' discs.
 
     Runs last: xt, yt, present_t (N, R), dx/dy (N, K, R) -> (N, K, R); a robot never sees
@@ -202,14 +212,15 @@ def _robot_hits(xt, yt, present_t, dx, dy, radius):
     return out
 
 
-def _ranges(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
+def cast_ranges(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
     """Noise-free readings (R, N, K) from compiled geometry (see :func:`read_ranges`).
 
-    The compiled kernel of :mod:`formation._sense_kernel`, bit for bit :func:`_ranges_numpy`
+    The compiled kernel of :mod:`formation.world.kernels`, bit for bit
+    :func:`cast_ranges_reference`
     (segments and circles in float32). ``cos_sin`` may pass ``(cos(theta), sin(theta))``
     already computed by the caller.
     """
-    from formation._sense_kernel import sense  # numba: imported on first use only
+    from formation.world.kernels import sense  # numba: imported on first use only
 
     c, s = (numerics.cos(theta), numerics.sin(theta)) if cos_sin is None else cos_sin
     rays, index = sensor.distinct_rays
@@ -224,10 +235,11 @@ def _ranges(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
     return out.transpose(2, 0, 1)
 
 
-def _ranges_numpy(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
-    """:func:`_ranges` in numpy: the reference the compiled kernel is tested against.
+def cast_ranges_reference(geometry, xy, theta, present, *, sensor, radius, cos_sin=None):
+    """:func:`cast_ranges` in numpy: the reference the compiled kernel is tested against.
 
-    The segment search runs in float32 (``formation.world._cast`` with ``fast=True``).
+    The segment search runs in float32 (:func:`formation.world.geometry.cast_rays` with
+    ``fast=True``).
     """
     # Directions (N, K, R): the heading's cos and sin, rotated by each sensor's angle.
     c, s = (numerics.cos(theta), numerics.sin(theta)) if cos_sin is None else cos_sin
@@ -237,8 +249,8 @@ def _ranges_numpy(geometry, xy, theta, present, *, sensor, radius, cos_sin=None)
     dx, dy = c * ca - s * sa, s * ca + c * sa
     xt, yt = np.ascontiguousarray(xy[..., 0].T), np.ascontiguousarray(xy[..., 1].T)
     # Rays as (N, K, R): the K rays of a robot share their origin (an axis of length 1).
-    t = _cast(geometry, xt[:, None, :], yt[:, None, :], dx, dy, fast=True)
-    t = np.minimum(t, _robot_hits(xt, yt, np.ascontiguousarray(present.T), dx, dy, radius))
+    t = cast_rays(geometry, xt[:, None, :], yt[:, None, :], dx, dy, fast=True)
+    t = np.minimum(t, robot_hits(xt, yt, np.ascontiguousarray(present.T), dx, dy, radius))
     if sensor.rays_per_beam > 1:  # beams: each reads the nearest of its rays
         t = t[:, index].reshape(t.shape[0], len(sensor.angles), sensor.rays_per_beam, -1)
         t = t.min(axis=2)
@@ -294,7 +306,7 @@ def read_ranges(world, poses, *, sensor=SensorModel(), radius=constants.ROBOT_RA
     pres = np.ones(flat.shape[:2], dtype=bool) if present is None else (
         np.broadcast_to(np.asarray(present, dtype=bool), poses.shape[:-1]).reshape(-1, n)
     )  # fmt: skip
-    out = _ranges(_compile([world]), flat[..., :2], flat[..., 2], pres, sensor=sensor,
+    out = cast_ranges(compile_geometry([world]), flat[..., :2], flat[..., 2], pres, sensor=sensor,
                   radius=radius)  # fmt: skip
     return out.reshape(*batch, n, len(sensor.angles))
 
@@ -403,3 +415,88 @@ def corrupt_ranges(ranges, gauss=None, uniform=None, *, sensor: SensorModel, noi
         valid = ~(np.asarray(uniform) < drop)
         out = np.where(valid, out, sensor.max_range)
     return out, valid
+
+
+# --- what one robot sees of another ----------------------------------------------------------
+
+
+def disc_in_view(bearing, half_width, *, sensor=SensorModel()):
+    """Return whether any sensor ray points at a disc (range and occlusion aside).
+
+    Parameters
+    ----------
+    bearing, half_width : array_like
+        The disc's bearing and half-width from the observer's heading, rad
+        (:func:`disc_view`), broadcast against each other.
+    sensor : formation.sensors.SensorModel
+        The observer's sensors; every ray of :attr:`~formation.sensors.SensorModel.ray_angles`
+        counts.
+
+    Returns
+    -------
+    ndarray of bool
+        True where some ray's direction lies within ``half_width`` of ``bearing``.
+
+    Examples
+    --------
+    >>> disc_in_view(np.radians([0.0, -70.0, -76.0]), np.radians(30.0)).tolist()
+    [True, True, False]
+    """
+    rays = np.asarray(sensor.ray_angles, dtype=float)
+    b = np.asarray(bearing, dtype=float)[..., None]
+    h = np.asarray(half_width, dtype=float)[..., None]
+    return np.any(np.abs(wrap_angle(rays - b)) <= h, axis=-1)
+
+
+def disc_view(observer, other, *, radius=constants.ROBOT_RADIUS_PX):
+    """Return where another robot's disc lies as seen from a robot: gap, bearing, half-width.
+
+    Parameters
+    ----------
+    observer, other : (..., 3) array_like
+        Poses ``(x, y, theta)`` in px and rad, broadcast against each other.
+    radius : float
+        Both robots' radius, px (> 0).
+
+    Returns
+    -------
+    gap : ndarray
+        Rim-to-rim distance, px (0 at contact), shape ``broadcast(...)``.
+    bearing : ndarray
+        Direction of the other robot's centre from the observer's heading, rad, in
+        :math:`(-\\pi, \\pi]`, positive to the left.
+    half_width : ndarray
+        Half the angle the other disc spans seen from the observer's centre, rad.
+
+    Raises
+    ------
+    ValueError
+        If ``radius`` is not positive or a pose does not end in 3 components.
+
+    Notes
+    -----
+    With :math:`d` the distance between the centres, the gap is :math:`d - 2r`, the bearing
+    :math:`\\operatorname{atan2}(\\Delta y, \\Delta x) - \\theta` and the half-width
+    :math:`\\arcsin(r / d)` (the tangents from the observer's centre). A ray from the
+    observer at angle :math:`\\alpha` from its heading meets the disc exactly when
+    :math:`|\\alpha - \\text{bearing}| \\le` half-width, so a disc whose extent lies outside
+    every sensor ray is invisible however near it is.
+
+    Examples
+    --------
+    >>> gap, bearing, half = disc_view([0.0, 0.0, 0.0], [0.0, 70.0, 0.0], radius=17.5)
+    >>> float(gap), round(float(np.degrees(bearing))), round(float(np.degrees(half)), 1)
+    (35.0, 90, 14.5)
+    """
+    if not (np.isfinite(radius) and radius > 0):
+        raise ValueError(f"`radius` must be finite and positive, got {radius!r}")
+    a, b = np.asarray(observer, dtype=float), np.asarray(other, dtype=float)
+    for name, pose in (("observer", a), ("other", b)):
+        if pose.shape[-1:] != (3,):
+            raise ValueError(f"`{name}` must have shape (..., 3), got {pose.shape}")
+    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    d = numerics.hypot(dx, dy)
+    bearing = wrap_angle(numerics.arctan2(dy, dx) - a[..., 2])
+    sine = np.clip(radius / np.maximum(d, radius), 0.0, 1.0)
+    half = numerics.arctan2(sine, np.sqrt((1.0 - sine) * (1.0 + sine)))  # arcsin(sine)
+    return d - 2.0 * radius, bearing, half

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from formation import robustness
+from formation.studies import robustness
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 ANCHOR = re.compile(r"<!--\s*printed:\s*(\S+?\.ipynb)\s*\|\s*(.+?)\s*-->", re.S)
@@ -148,7 +148,7 @@ def test_every_verdict_says_what_success_means():
 
 
 def test_no_summary_has_a_column_called_success():
-    from formation.experiments import SUMMARY_COLUMNS
+    from formation.studies.scenario import SUMMARY_COLUMNS
 
     assert "success" not in SUMMARY_COLUMNS
     assert {"arrived", "arrived_clean"} <= set(SUMMARY_COLUMNS)

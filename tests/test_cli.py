@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation.experiments import SUMMARY_COLUMNS
+from formation.studies.scenario import SUMMARY_COLUMNS
 
 REQUIRED = ["run", "seed", "env", "leader", "follower", "arrived", "time_to_target_s", "steps",
             "collisions", "min_clearance_px", "formation_rmse_px", "path_length_px",

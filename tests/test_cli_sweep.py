@@ -10,7 +10,13 @@ import pandas as pd
 import pytest
 
 from formation.cli import main
-from formation.sweep import RESULT_COLUMNS, InProcessExecutor, load_sweep, run_chunk, run_sweep
+from formation.studies.sweep import (
+    RESULT_COLUMNS,
+    InProcessExecutor,
+    load_sweep,
+    run_chunk,
+    run_sweep,
+)
 
 SWEEP = """
 [sweep]

@@ -11,7 +11,7 @@ import pytest
 
 from formation import numerics
 from formation.controllers import TakeOver, leader_ranges, make_controllers
-from formation.controllers.common import _leader_ranges
+from formation.controllers.common import leader_ranges_compiled
 from formation.kinematics import wrap_angle
 from formation.sensors import SensorModel
 from formation.sim import SimConfig, simulate
@@ -37,7 +37,7 @@ def test_leader_ranges_kernel_equals_numpy_bit_for_bit(sensor, shape, seed):
     leader.reshape(-1, 3)[::7, :2] = pose.reshape(-1, 3)[::7, :2] + [40.0, 0.0]
     pose.reshape(-1, 3)[::7, 2] = 0.0
     visible = rng.random(shape) < 0.8
-    fast = _leader_ranges(pose, leader, visible, sensor=sensor)
+    fast = leader_ranges_compiled(pose, leader, visible, sensor=sensor)
     slow = leader_ranges(pose, leader, visible, sensor=sensor)
     assert fast.shape == slow.shape == (*shape, len(sensor.angles))
     if slow.size > 9:  # both cases exercised
@@ -150,8 +150,8 @@ def test_simulate_masked_controllers_equal_the_full_calls(env, leader, follower,
 def test_distance_kernel_equals_numpy_bit_for_bit(name, inflate):
     # the exact clearance and the per-world distance table go through a compiled kernel: it
     # must give the numpy expression's bits, for one shared world and for one world per point
-    from formation.sim import _distance, _distance_numpy
-    from formation.world import _compile, jitter_world
+    from formation.world import compile_geometry, jitter_world
+    from formation.world.geometry import distance_to_geometry, distance_to_geometry_reference
 
     rng = np.random.default_rng(len(name))
     base = load_world(name)
@@ -160,17 +160,21 @@ def test_distance_kernel_equals_numpy_bit_for_bit(name, inflate):
     py = rng.uniform(0.0, h, size=(1, 500))
     vertices = base.all_segments.reshape(-1, 2)  # points on vertices and edges, too
     px[0, :50], py[0, :50] = vertices[rng.integers(0, len(vertices), 50)].T
-    shared = _compile([base], inflate=inflate)
-    fast = _distance(shared, px, py)
+    shared = compile_geometry([base], inflate=inflate)
+    fast = distance_to_geometry(shared, px, py)
     assert fast.shape == (1, 500)
-    np.testing.assert_array_equal(fast, _distance_numpy(shared, px, py))
+    np.testing.assert_array_equal(fast, distance_to_geometry_reference(shared, px, py))
     worlds = [jitter_world(base, rng) for _ in range(5)] + [load_world("complex")]  # padding
-    per_point = _compile([worlds[i] for i in rng.integers(0, len(worlds), 500)], inflate=inflate)
-    np.testing.assert_array_equal(_distance(per_point, px, py),
-                                  _distance_numpy(per_point, px, py))  # fmt: skip
+    per_point = compile_geometry(
+        [worlds[i] for i in rng.integers(0, len(worlds), 500)], inflate=inflate
+    )
+    np.testing.assert_array_equal(distance_to_geometry(per_point, px, py),
+                                  distance_to_geometry_reference(per_point, px, py))  # fmt: skip
     # Points measured in chosen worlds of a batch's geometry (the simulator's exact pass).
-    batch = _compile([worlds[i % len(worlds)] for i in range(40)], inflate=inflate)
+    batch = compile_geometry([worlds[i % len(worlds)] for i in range(40)], inflate=inflate)
     cols = np.sort(rng.integers(0, 40, 500))
-    np.testing.assert_array_equal(_distance(batch, px, py, cols=cols),
-                                  _distance_numpy(batch.take(cols), px, py))  # fmt: skip
+    np.testing.assert_array_equal(
+        distance_to_geometry(batch, px, py, cols=cols),
+        distance_to_geometry_reference(batch.take(cols), px, py),
+    )
     assert np.all(np.isfinite(fast))

@@ -15,10 +15,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from formation import constants
-from formation.experiments import run_scenario
 from formation.faults import FAULT_KINDS, Fault
 from formation.sensors import read_ranges
 from formation.sim import ConstantController, GoToTarget, SimConfig, simulate
+from formation.studies.scenario import run_scenario
 from formation.world import disc_clearance, load_world, parse_world
 
 R = constants.ROBOT_RADIUS_PX

@@ -17,6 +17,7 @@ from formation.kinematics import (
     dok_control,
     dok_rollout,
     follower_error,
+    follower_error_unchecked,
     follower_pose_from_separation_bearing,
     formation_rates,
     offset_point,
@@ -24,7 +25,9 @@ from formation.kinematics import (
     relative_offset,
     relative_offset_rate,
     separation_bearing,
+    separation_bearing_unchecked,
     unicycle_step,
+    unicycle_step_unchecked,
     unicycle_velocity,
     wrap_angle,
 )
@@ -724,3 +727,21 @@ def test_unicycle_step_refuses_non_finite_input(kwargs, name):
     pose = kwargs.pop("pose")
     with pytest.raises(ValueError, match=f"{name} must be finite"):
         unicycle_step(pose, **kwargs)
+
+
+def test_unchecked_twins_give_the_checked_functions_bits(rng):
+    # The simulator calls the unchecked twins on arrays it has checked: same bits, no checks.
+    leader = rng.uniform(-200.0, 200.0, (7, 3))
+    follower = rng.uniform(-200.0, 200.0, (7, 3))
+    b = rng.uniform(0.0, 20.0, 7)
+    a, phi = separation_bearing(leader, follower, b=b)
+    a_u, phi_u = separation_bearing_unchecked(leader, follower, b)
+    assert np.array_equal(a, a_u) and np.array_equal(phi, phi_u)
+    a_d, phi_d = rng.uniform(10.0, 90.0, 7), rng.uniform(-np.pi, np.pi, 7)
+    checked = follower_error(a=a, phi=phi, a_d=a_d, phi_d=phi_d, theta_m=leader[:, 2],
+                             theta_n=follower[:, 2])  # fmt: skip
+    unchecked = follower_error_unchecked(a, phi, a_d, phi_d, leader[:, 2], follower[:, 2])
+    assert np.array_equal(checked, unchecked)
+    v, omega = rng.uniform(0.0, 10.0, 7), rng.uniform(-1.0, 1.0, 7)
+    assert np.array_equal(unicycle_step(leader, v=v, omega=omega, dt=0.1),
+                          unicycle_step_unchecked(leader, v, omega, 0.1))  # fmt: skip

@@ -1,9 +1,9 @@
-"""Tests of formation.limits: the refusal catalogue and the fault survival table."""
+"""Tests of formation.studies.limits: the refusal catalogue and the fault survival table."""
 
 import numpy as np
 
 from formation.faults import FAULT_KINDS
-from formation.limits import refused_inputs, survived_faults
+from formation.studies.limits import refused_inputs, survived_faults
 
 
 def test_every_catalogued_input_is_refused_naming_its_culprit():

@@ -11,35 +11,32 @@ from numpy.testing import assert_allclose
 from scipy import optimize, stats
 
 from formation import constants
-from formation.experiments import run_scenario
 from formation.metrics import (
     FAILURE_OUTCOMES,
     RAD_S_TO_RPM,
-    batch_statistics,
     claim_only_it2,
     cycle_samples,
-    data_rates,
-    disc_in_view,
-    disc_view,
     failure_outcomes,
     failure_recovery,
     first_collision_time,
-    format_mean_sd,
     formation_error,
     formation_intact,
-    load_paper_table2,
     path_gap,
     robot_summary,
-    success_rate,
+    turn_rate_statistics,
+)
+from formation.sensors import SensorModel, disc_in_view, disc_view
+from formation.sim import ConstantController, Formation, GoToTarget, SimConfig, simulate
+from formation.stats import batch_statistics, format_mean_sd, success_rate, wilson_interval
+from formation.studies.scenario import run_scenario
+from formation.studies.table2 import (
+    data_rates,
+    load_paper_table2,
     table2_comparison,
     table2_ours,
     table2_ratios,
     table2_runs,
-    turn_rate_statistics,
-    wilson_interval,
 )
-from formation.sensors import SensorModel
-from formation.sim import ConstantController, Formation, GoToTarget, SimConfig, simulate
 from formation.world import load_world, ray_cast
 
 

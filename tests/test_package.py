@@ -9,6 +9,7 @@ import sys
 import pytest
 
 import formation
+from formation import metrics
 
 
 def _public_modules():
@@ -16,6 +17,8 @@ def _public_modules():
     for info in pkgutil.walk_packages(formation.__path__, prefix="formation."):
         if info.name.split(".")[-1].startswith("_"):
             continue
+        if info.name.removeprefix("formation.") in formation._MOVED:
+            continue  # old names kept for one release (they warn): tested below
         yield importlib.import_module(info.name)
 
 
@@ -62,3 +65,33 @@ def test_cli_unknown_argument_exits_two():
     )
     assert result.returncode == 2
     assert "--no-such-option" in result.stderr
+
+
+@pytest.mark.parametrize("name", formation._MOVED)
+def test_moved_rooms_keep_their_old_names_and_warn(name):
+    # A room that moved keeps its old module for one release: every name of its __all__ is
+    # there, and importing it says where the room went.
+    import warnings
+
+    sys.modules.pop(f"formation.{name}", None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        module = importlib.import_module(f"formation.{name}")
+    assert any(issubclass(w.category, DeprecationWarning) and "moved to" in str(w.message)
+               for w in caught), name  # fmt: skip
+    missing = [n for n in module.__all__ if not hasattr(module, n)]
+    assert not missing, f"formation.{name} lacks {missing}"
+
+
+@pytest.mark.parametrize("name", sorted(metrics._MOVED))
+def test_moved_metrics_keep_their_old_names_and_warn(name):
+    # Functions that left formation.metrics are still reachable there for one release, are the
+    # very objects of their new room, and warn where they went.
+    with pytest.warns(DeprecationWarning, match=metrics._MOVED[name].replace(".", r"\.")):
+        old = getattr(metrics, name)
+    assert old is getattr(importlib.import_module(metrics._MOVED[name]), name)
+
+
+def test_metrics_unknown_name_is_an_attribute_error():
+    with pytest.raises(AttributeError, match="no_such_metric"):
+        metrics.no_such_metric  # noqa: B018

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from formation.experiments import run_scenario
 from formation.plotting import animate_run, animation_html, frame_samples
-from formation.shapes import field_world
 from formation.sim import SimConfig
+from formation.studies.scenario import run_scenario
+from formation.world import field_world
 
 
 @pytest.fixture(autouse=True)

@@ -5,7 +5,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from formation.plotting import plot_formation
-from formation.shapes import formation_shape
+from formation.sim import formation_shape
 
 
 @pytest.fixture(autouse=True)

@@ -3,9 +3,9 @@
 import matplotlib.pyplot as plt
 import pytest
 
-from formation.experiments import run_on_worlds
 from formation.plotting import plot_runs
 from formation.sim import SimConfig
+from formation.studies.scenario import run_on_worlds
 from formation.world import load_world
 
 

@@ -128,9 +128,9 @@ def _violations_of(path):
 SCRIPT = textwrap.dedent("""\
     import hashlib, json
     import numpy as np
-    from formation.experiments import run_scenario
+    from formation.studies.scenario import run_scenario
     from formation.fuzzy import paper_flc
-    from formation.robustness import run_grid
+    from formation.studies.robustness import run_grid
     from formation.sim import SimConfig
 
     def digest(*arrays):

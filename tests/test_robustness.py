@@ -1,4 +1,4 @@
-"""Tests of formation.robustness: the grid runner and the tests of the paper's claims."""
+"""Tests of formation.studies.robustness: the grid runner and the tests of the paper's claims."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from formation.experiments import run_scenario
-from formation.robustness import (
+from formation.sim import SimConfig
+from formation.studies.robustness import (
     GRID_COLUMNS,
     cell_table,
     check_completes_after_failure,
@@ -22,7 +22,7 @@ from formation.robustness import (
     run_grid,
     start_jitter,
 )
-from formation.sim import SimConfig
+from formation.studies.scenario import run_scenario
 from formation.world import load_world
 
 

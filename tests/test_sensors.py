@@ -211,31 +211,31 @@ def _scenes(world, rng, n_runs, n_robots):
 def test_ranges_kernel_equals_numpy_bit_for_bit(name, n_robots, sensor, rng):
     # The compiled kernel repeats the numpy path's every operation in the same order and
     # precision: the readings must be equal, not close.
-    from formation.sensors import _ranges, _ranges_numpy
-    from formation.world import _compile
+    from formation.sensors import cast_ranges, cast_ranges_reference
+    from formation.world import compile_geometry
 
     w = load_world(name)
     xy, theta, present = _scenes(w, rng, 300, n_robots)
-    g = _compile([w])
-    fast = _ranges(g, xy, theta, present, sensor=sensor, radius=R)
-    slow = _ranges_numpy(g, xy, theta, present, sensor=sensor, radius=R)
+    g = compile_geometry([w])
+    fast = cast_ranges(g, xy, theta, present, sensor=sensor, radius=R)
+    slow = cast_ranges_reference(g, xy, theta, present, sensor=sensor, radius=R)
     assert fast.shape == slow.shape == (300, n_robots, len(sensor.angles))
     np.testing.assert_array_equal(fast, slow)
 
 
 def test_ranges_kernel_equals_numpy_with_one_world_per_run(rng):
-    from formation.sensors import _ranges, _ranges_numpy
-    from formation.world import _compile, jitter_world
+    from formation.sensors import cast_ranges, cast_ranges_reference
+    from formation.world import compile_geometry, jitter_world
 
     base = load_world("six-obstacles")
     worlds = [jitter_world(base, np.random.default_rng(s), obstacle_px=15.0) for s in range(40)]
     worlds[3] = load_world("complex")  # more primitives than the others: padding is used
     xy, theta, present = _scenes(base, rng, 40, 2)
-    g = _compile(worlds)
+    g = compile_geometry(worlds)
     for sel in (slice(None), np.array([0, 3, 7])):  # the simulator also senses subsets
         gs = g.take(sel)
-        fast = _ranges(gs, xy[sel], theta[sel], present[sel], sensor=SensorModel(), radius=R)
-        slow = _ranges_numpy(gs, xy[sel], theta[sel], present[sel], sensor=SensorModel(),
+        fast = cast_ranges(gs, xy[sel], theta[sel], present[sel], sensor=SensorModel(), radius=R)
+        slow = cast_ranges_reference(gs, xy[sel], theta[sel], present[sel], sensor=SensorModel(),
                              radius=R)  # fmt: skip
         np.testing.assert_array_equal(fast, slow)
 
@@ -243,18 +243,18 @@ def test_ranges_kernel_equals_numpy_with_one_world_per_run(rng):
 def test_kernel_geometry_take_equals_geometry_take_then_kernel():
     # The simulator takes the sensing kernel's arrays of the live runs from the whole batch's
     # (formation.sim): they must be the arrays built from the taken geometry, bit for bit.
-    from formation.world import _compile, jitter_world
+    from formation.world import compile_geometry, jitter_world
 
     base = load_world("oval")
     worlds = [jitter_world(base, np.random.default_rng(s), obstacle_px=10.0) for s in range(30)]
-    g = _compile(worlds)
+    g = compile_geometry(worlds)
     for sel in (np.arange(30) % 3 != 1, np.array([29, 0, 4]), np.array([7])):
         a, b = g.take(sel).kernel, g.kernel.take(sel)
         for name in ("ox", "oy", "box", "seg", "circ"):
             np.testing.assert_array_equal(getattr(b, name), getattr(a, name), err_msg=name)
             assert getattr(b, name).dtype == getattr(a, name).dtype
             assert getattr(b, name).flags.c_contiguous
-    shared = _compile([base])
+    shared = compile_geometry([base])
     assert shared.kernel.take(np.array([0, 0])) is shared.kernel  # one world: nothing to take
 
 

@@ -1,4 +1,5 @@
-"""Tests of formation.shapes: line, column, V and wedge geometry, and leader loss in them."""
+"""Tests of formation.studies.formations: line, column, V and wedge geometry, and leader loss in "
+"them."""
 
 import math
 
@@ -8,8 +9,17 @@ from numpy.testing import assert_allclose
 
 from formation import constants
 from formation.controllers import TakeOver, make_controllers
-from formation.shapes import SHAPES, field_world, formation_shape, link_changes, shape_layout
-from formation.sim import ConstantController, Role, SimConfig, simulate
+from formation.sim import (
+    SHAPES,
+    ConstantController,
+    Role,
+    SimConfig,
+    formation_shape,
+    shape_layout,
+    simulate,
+)
+from formation.studies.formations import link_changes
+from formation.world import field_world
 
 S = 70.0  # spacing, px
 LEADER = np.array([400.0, 250.0, 0.7])  # any pose: the shape must not depend on it
@@ -240,8 +250,8 @@ def test_takeover_in_a_fuzzy_formation_finishes_and_counts_collisions(shape, fai
 def test_run_shapes_runs_are_the_same_as_run_scenario():
     # Batching shapes' runs across worlds and seeds changes nothing: each run draws from its
     # own seed (compare with the one-world, one-seed scenario).
-    from formation.experiments import run_scenario
-    from formation.shapes import run_shapes
+    from formation.studies.formations import run_shapes
+    from formation.studies.scenario import run_scenario
 
     worlds = [field_world("field-open"), field_world("field-obstacles")]
     cfg = SimConfig(t_max=6.0)
@@ -262,7 +272,7 @@ def test_run_shapes_runs_are_the_same_as_run_scenario():
 def test_run_shapes_rejects_mixed_formations():
     from dataclasses import replace
 
-    from formation.shapes import run_shapes
+    from formation.studies.formations import run_shapes
 
     w = field_world("field-open")
     wider = replace(w, formation=replace(w.formation, a_d=80.0))

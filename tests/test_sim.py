@@ -536,7 +536,7 @@ def test_simulate_rejects_failing_robots_outside_the_formation():
 def test_world_set_up_is_cached_on_the_world_and_changes_nothing():
     # the distance table is kept on the (immutable) World: a second batch on the same world
     # reuses it, and a fresh copy of the world (no table yet) gives the same runs bit for bit
-    from formation.experiments import run_scenario
+    from formation.studies.scenario import run_scenario
 
     w = load_world("six-obstacles")
     cfg = SimConfig(t_max=10.0, sensor=SensorModel(noise_sigma=5.0))

@@ -1,4 +1,5 @@
-"""Stored robustness grids (formation.stored): exact round trip, and every way a stored table
+"""Stored robustness grids (formation.studies.stored): exact round trip, and every way a stored
+table
 can be stale is caught and recomputed rather than used."""
 
 import gzip
@@ -6,13 +7,16 @@ import hashlib
 import json
 import math
 import warnings
+from pathlib import Path
 
 import pandas as pd
 import pytest
 
 from formation._data import data_path
 from formation.cli import run_in_process
-from formation.stored import (
+from formation.studies import stored as stored_module
+from formation.studies.stored import (
+    ENGINE_ROOMS,
     ContractWarning,
     StaleGridWarning,
     compute_grids,
@@ -234,3 +238,20 @@ def test_the_repository_tables_match_their_grid_file():
         cells = len(fields["envs"]) * len(fields["pairs"]) * len(fields.get("fou_scale", [1]))
         cells *= conditions
         assert about["rows"] == cells * fields["runs"], name
+
+
+def test_engine_rooms_exist_and_the_digest_ignores_docstrings_and_comments(tmp_path):
+    package = Path(stored_module.__file__).resolve().parent.parent
+    assert all((package / room).exists() for room in ENGINE_ROOMS), ENGINE_ROOMS
+    code = "def f(x):\n    return x + 1\n"
+    documented = (
+        '"""A module."""\n\n\ndef f(x):  # adds one\n    """One more."""\n\n'
+        "    return (x\n            + 1)\n"
+    )
+    changed = "def f(x):\n    return x + 2\n"
+    texts = {}
+    for name, text in (("code", code), ("documented", documented), ("changed", changed)):
+        (tmp_path / f"{name}.py").write_text(text)
+        texts[name] = stored_module._code(tmp_path / f"{name}.py")
+    assert texts["code"] == texts["documented"]
+    assert texts["code"] != texts["changed"]

@@ -1,4 +1,4 @@
-"""Tests of formation.sweep: configurations, sweep files, chunks, executors, resuming."""
+"""Tests of formation.studies.sweep: configurations, sweep files, chunks, executors, resuming."""
 
 import concurrent.futures as cf
 import dataclasses
@@ -12,10 +12,9 @@ import pandas as pd
 import pytest
 from pandas.testing import assert_frame_equal
 
-from formation import sweep as sweep_module
-from formation.experiments import SUMMARY_COLUMNS, run_scenario
 from formation.sim import SimConfig
-from formation.sweep import (
+from formation.studies.scenario import SUMMARY_COLUMNS, Scenario, run_scenario
+from formation.studies.sweep import (
     CONFIG_COLUMNS,
     RESULT_COLUMNS,
     Chunk,
@@ -106,7 +105,7 @@ def reference(tmp_path_factory):
         ({"rules": "mirrored"}, ValueError, "`rules`"),
         ({"fou_scale": float("inf")}, ValueError, "`fou_scale`"),
         ({"takeover": 1}, TypeError, "`takeover`"),
-        ({"n_followers": 0}, ValueError, "`n_followers`"),
+        ({"n_followers": -1}, ValueError, "`n_followers`"),
         ({"n_followers": 1.0}, TypeError, "`n_followers`"),
         ({"t_max": 0.0}, ValueError, "`t_max`"),
         ({"dt": -0.1}, ValueError, "`dt`"),
@@ -313,13 +312,13 @@ def test_example_sweep_file_loads(repo_root):
 
 def test_run_chunk_is_one_batched_run_scenario_equal_to_a_direct_call(monkeypatch):
     config = _tiny_sweep().configs[2]  # dropout, actuator noise and a jittered world
-    calls = []
+    calls, run = [], Scenario.run
 
-    def spy(*args, **kwargs):
-        calls.append(kwargs["seeds"])
-        return run_scenario(*args, **kwargs)
+    def spy(self, seeds, **kwargs):
+        calls.append(list(seeds))
+        return run(self, seeds, **kwargs)
 
-    monkeypatch.setattr(sweep_module, "run_scenario", spy)
+    monkeypatch.setattr(Scenario, "run", spy)
     rows = run_chunk(Chunk(index=4, config_index=2, config=config, seeds=(3, 4), first_run=13))
     assert calls == [[3, 4]]  # one call, every seed: the batch engine
     assert list(rows.columns) == list(RESULT_COLUMNS)

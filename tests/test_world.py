@@ -351,15 +351,15 @@ def test_fast_sensing_kernel_matches_exact(name):
     # The simulator's float32 segment search agrees with the exact caster to 0.01 px except
     # for rays that graze geometry within 1e-3 px (the documented extension of the segments);
     # typical differences are 1e-4 px (float32 round-off on coordinates of a few hundred px).
-    from formation.world import _cast, _compile
+    from formation.world import cast_rays, compile_geometry
 
     rng = np.random.default_rng(11)
     w = load_world(name)
     p = _free_origins(w, rng, 3000, 0.5)
     ang = rng.uniform(-np.pi, np.pi, len(p))
-    g = _compile([w])
+    g = compile_geometry([w])
     args = (p[:, 0][:, None], p[:, 1][:, None], np.cos(ang)[:, None], np.sin(ang)[:, None])
-    exact, fast = _cast(g, *args)[:, 0], _cast(g, *args, fast=True)[:, 0]
+    exact, fast = cast_rays(g, *args)[:, 0], cast_rays(g, *args, fast=True)[:, 0]
     off = np.abs(exact - fast) > 1e-2
     for i in np.nonzero(off)[0]:  # each must be a graze: the ray passes within 1e-3 px
         d = np.array([np.cos(ang[i]), np.sin(ang[i])])

@@ -2,7 +2,10 @@
 
 One module per concept: ``common`` (output scaling, arbitration, shared helpers), ``leader``,
 ``follower``, ``takeover`` (the leader-failure rule), ``pid`` (Ziegler-Nichols and the discrete
-PID) and ``design`` (assembling controllers by kind). This module re-exports their public names.
+PID) and ``design`` (assembling controllers by kind, every value of the simulation's
+configuration passed on). Controllers see the simulator's configuration and protocol
+(``formation.sim.config``, ``formation.sim.protocol``), never its loop. This module re-exports
+their public names.
 """
 
 from formation.controllers.common import (
@@ -22,13 +25,10 @@ from formation.controllers.design import (
     ziegler_nichols_design,
 )
 from formation.controllers.follower import (
-    FORMATION_KINDS,
     DOKFollower,
     FuzzyFollower,
     PIDFollower,
     formation_errors,
-    formation_flc,
-    formation_parameters,
     obstacle_ranges,
 )
 from formation.controllers.leader import FuzzyLeader, PIDLeader, avoidance_error, turn_side
@@ -42,6 +42,10 @@ from formation.controllers.pid import (
     ziegler_nichols,
 )
 from formation.controllers.takeover import TakeOver
+
+# The follower's formation-keeping rule base moved to formation.fuzzy.paper (beside the paper's
+# own); re-exported here for one release.
+from formation.fuzzy.paper import FORMATION_KINDS, formation_flc, formation_parameters
 
 __all__ = [
     "FOLLOWER_KINDS",

@@ -19,6 +19,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from formation import constants, numerics
+from formation.fuzzy.paper import paper_flc
 from formation.fuzzy.systems import IT2System, T1System
 from formation.kinematics import wrap_angle
 from formation.sensors import SensorModel
@@ -131,8 +132,6 @@ def paper_scaling(*, steering_gain=1.0):
     >>> round(paper_scaling().px_s_per_rpm, 6)
     0.027832
     """
-    from formation.fuzzy import paper_flc
-
     return OutputScaling.from_cruise(
         paper_flc("it2"),
         cruise_px_s=constants.REFERENCE_VELOCITY_IT2_PX_S,
@@ -277,15 +276,17 @@ def leader_ranges(
     return t.reshape(*t.shape[:-1], len(sensor.angles), sensor.rays_per_beam).min(axis=-1)
 
 
-def _leader_ranges(pose, leader_pose, visible, *, sensor, radius=constants.ROBOT_RADIUS_PX):
+def leader_ranges_compiled(
+    pose, leader_pose, visible, *, sensor, radius=constants.ROBOT_RADIUS_PX
+):
     """:func:`leader_ranges` of float ``pose``, ``leader_pose`` and bool ``visible``, bit for
-    bit, by the compiled kernel :func:`formation._sense_kernel.leader_echo`.
+    bit, by the compiled kernel :func:`formation.world.kernels.leader_echo`.
 
     The kernel casts each distinct ray direction once (neighbouring beams share their edge
     rays: the same angles give the same bits) and takes the beam minimum ray by ray (exact in
     any order); ``tests/test_controllers.py`` checks it against :func:`leader_ranges`.
     """
-    from formation._sense_kernel import leader_echo  # numba: imported on first use only
+    from formation.world.kernels import leader_echo  # numba: imported on first use only
 
     unique, index = sensor._exact_rays
     shape = np.broadcast_shapes(pose.shape[:-1], leader_pose.shape[:-1], visible.shape)
@@ -305,7 +306,7 @@ def _leader_ranges(pose, leader_pose, visible, *, sensor, radius=constants.ROBOT
 # --- the simulator's fast path: computing only the robots whose command is used ------------
 
 
-def _rows(obs, used, names):
+def used_rows(obs, used, names):
     """The robots ``used`` of an observation, as an observation-like namespace.
 
     Each (R, N, ...) array named in ``names`` is gathered to (n, ...), row ``j`` being robot
@@ -320,31 +321,21 @@ def _rows(obs, used, names):
     return SimpleNamespace(**rows)
 
 
-def _rows_safe(*systems):
-    """Whether :func:`_infer_rows` gives every system's batch results (our systems' centre of
-    sets paths; the type-1 centroid defuzzifier and foreign systems are not checked)."""
+def rows_safe(*systems):
+    """Whether :func:`infer_clipped` on gathered rows gives every system's batch results (our
+    systems' centre-of-sets paths, whose products are fixed-order sums; the type-1 centroid
+    defuzzifier and foreign systems are not checked)."""
     return all(
         isinstance(s, IT2System) or (isinstance(s, T1System) and s.defuzzifier == "cos")
         for s in systems
     )
 
 
-def _infer_rows(flc, x, n_robots):
-    """``flc.infer`` of rows ``x`` (n, k) gathered from an (R, N, k) batch, bit for bit as
-    the batch gives them.
+def infer_clipped(flc, x):
+    """``flc.infer`` of a batch or of rows gathered from one, inputs beyond the domains clipped.
 
-    The systems' matrix products run in OpenBLAS's gemm when the batch holds two or more
-    robots and in its gemv with one, whose rounding differs
-    (:func:`formation.fuzzy.systems._rows_matmul`): one robot's rows are stacked as (n, 1, k)
-    matrices, so gemv again, and a single row of a larger batch is doubled, so gemm.
+    Our systems give a row the same bits in any batch (their products are
+    :func:`formation.numerics.matmul`'s fixed-order sums), so the simulator's fast path may
+    infer only the robots whose command is used (:func:`used_rows`).
     """
-    if n_robots == 1:
-        return flc.infer(x[:, None], out_of_domain="clip")[:, 0]
-    if len(x) == 1:
-        return flc.infer(np.concatenate([x, x]), out_of_domain="clip")[:1]
-    return flc.infer(x, out_of_domain="clip")
-
-
-def _infer_batch(flc, x):
-    """``flc.infer`` of a whole batch, inputs beyond the domains clipped to them."""
     return flc.infer(x, out_of_domain="clip")

@@ -21,13 +21,12 @@ from formation.controllers.follower import (
     DOKFollower,
     FuzzyFollower,
     PIDFollower,
-    formation_flc,
 )
 from formation.controllers.leader import FuzzyLeader, PIDLeader
 from formation.controllers.pid import LoopModel, ultimate_gain, ziegler_nichols
 from formation.controllers.takeover import TakeOver
-from formation.fuzzy import paper_flc
-from formation.sim import SimConfig
+from formation.fuzzy.paper import formation_flc, paper_flc
+from formation.sim.config import SimConfig
 
 __all__ = [
     "FOLLOWER_KINDS",
@@ -211,25 +210,29 @@ def make_controllers(leader, follower, *, config=None, b=10.0, takeover=True, fo
     needs_pid = leader == "pid" or follower in ("pid", "desai")
     design = ziegler_nichols_design(config, b=b) if needs_pid else None
     cruise = constants.REFERENCE_VELOCITY_IT2_PX_S
+    # Every value of the configuration reaches every controller: the sensor model, the
+    # robots' radius, the control period and the actuator limits.
     common = {"arbitration": arbitration, "sensor": config.sensor}
+    following = {**common, "radius": config.robot_radius}
     if leader == "pid":
-        lead = PIDLeader(design.gains["heading"], cruise_px_s=cruise, arbitration=arbitration,
-                         dt=config.dt, omega_limit=config.omega_max)  # fmt: skip
+        lead = PIDLeader(design.gains["heading"], cruise_px_s=cruise, dt=config.dt,
+                         omega_limit=config.omega_max, **common)  # fmt: skip
     else:
         lead = FuzzyLeader(_fuzzy_kind(leader, fou_scale, rules)[0], scaling=scaling,
-                           arbitration=arbitration)  # fmt: skip
+                           **common)  # fmt: skip
     if follower == "pid":
         g = design.gains
         follow = PIDFollower(g["x"], g["y"], g["theta"], g["heading"], cruise_px_s=cruise,
                              dt=config.dt, v_limit=config.v_max, omega_limit=config.omega_max,
-                             **common)  # fmt: skip
+                             **following)  # fmt: skip
     elif follower == "desai":
         follow = DOKFollower(k_a=DOK_RATE_PER_S, k_phi=DOK_RATE_PER_S,
                              gains_avoid=design.gains["heading"], cruise_px_s=cruise,
-                             dt=config.dt, omega_limit=config.omega_max, **common)  # fmt: skip
+                             dt=config.dt, omega_limit=config.omega_max,
+                             **following)  # fmt: skip
     else:
         avoid, keep = _fuzzy_kind(follower, fou_scale, rules)
-        follow = FuzzyFollower(avoid, keep, scaling=scaling, **common)
+        follow = FuzzyFollower(avoid, keep, scaling=scaling, **following)
     supervisor = TakeOver(dt=config.dt) if takeover else None
     return ControllerSet(leader=lead, follower=follow, supervisor=supervisor, scaling=scaling,
                          design=design)  # fmt: skip

@@ -10,8 +10,8 @@ every follower receives its leader's velocity (errata C3):
 
 - :class:`FuzzyFollower` (IT2, type-1 8 and 27 rules): avoidance by the paper's obstacle
   controller of the same kind; formation keeping by the 9-rule controller of
-  ``data/fuzzy/formation_controllers.toml`` (:func:`formation_flc`, ours: the paper gives
-  none), IT2 for the IT2 follower and type-1 for both type-1 followers.
+  ``data/fuzzy/formation_controllers.toml`` (:func:`formation.fuzzy.formation_flc`, ours: the
+  paper gives none), IT2 for the IT2 follower and type-1 for both type-1 followers.
 - :class:`PIDFollower`: Eqs 24-26, one Ziegler-Nichols PID per error channel.
 - :class:`DOKFollower`: Desai, Ostrowski and Kumar's feedback-linearising l-psi law
   (:func:`formation.kinematics.dok_control`), the textbook baseline the paper does not include.
@@ -28,49 +28,39 @@ References
 """
 
 import math
-import tomllib
 
 import numpy as np
 
 from formation import constants
-from formation._data import data_path
 from formation.controllers.common import (
     Arbitration,
     OutputScaling,
-    _infer_batch,
-    _infer_rows,
-    _leader_ranges,
-    _rows,
-    _rows_safe,
     hold_dropped,
+    infer_clipped,
+    leader_ranges_compiled,
+    rows_safe,
+    used_rows,
 )
 from formation.controllers.leader import avoidance_error, turn_side
 from formation.controllers.pid import PIDGains, pid_init, pid_step
-from formation.fuzzy.paper import build_system, paper_parameters
-from formation.fuzzy.systems import RuleTable
 from formation.kinematics import (
-    _follower_error,
-    _separation_bearing,
     dok_control,
     follower_error,
+    follower_error_unchecked,
     separation_bearing,
+    separation_bearing_unchecked,
 )
 from formation.sensors import SensorModel
-from formation.sim import Role
+from formation.sim.protocol import Role
 
 __all__ = [
-    "FORMATION_KINDS",
     "DOKFollower",
     "FuzzyFollower",
     "PIDFollower",
     "formation_errors",
-    "formation_flc",
-    "formation_parameters",
     "obstacle_ranges",
 ]
 
-#: Kinds of the formation-keeping fuzzy controller.
-FORMATION_KINDS = ("it2", "t1")
 
 _PID_KEYS = ("integral", "previous", "derivative", "primed")
 
@@ -89,62 +79,6 @@ def _pid_advance(name, error, state, *, gains, dt, limit, active):
 
 def _pid_entries(name, shape):
     return {f"{name}.{k}": v for k, v in pid_init(shape).items()}
-
-
-def formation_parameters():
-    """Read the formation controller's sets and rules (``data/fuzzy/formation_controllers.toml``).
-
-    Examples
-    --------
-    >>> formation_parameters()["inputs"]["names"]
-    ['e_x', 'e_y']
-    """
-    with data_path("fuzzy", "formation_controllers.toml").open("rb") as handle:
-        return tomllib.load(handle)
-
-
-def formation_flc(kind, *, fou_scale=1.0, t_norm="product"):
-    """Build the follower's formation-keeping fuzzy controller (our design; errata C3).
-
-    Parameters
-    ----------
-    kind : {"it2", "t1"}
-        Interval type-2 sets with uncertain means, or their type-1 principal sets.
-    fou_scale : float
-        IT2 only: scales every set's spread of means (0 gives the type-1 controller).
-    t_norm : {"product", "minimum"}
-        The antecedents' t-norm.
-
-    Returns
-    -------
-    IT2System or T1System
-        ``infer`` maps ``(e_x, e_y)`` in px, each in [-150, 150], to the paper's
-        ``(velocity rpm, steering deg)``: the output sets are those of the paper's controllers.
-
-    Examples
-    --------
-    >>> flc = formation_flc("it2")
-    >>> flc.infer([0.0, 0.0]).round(6).tolist()  # on the spot: as fast as the leader, straight
-    [200.0, 0.0]
-    """
-    if kind not in FORMATION_KINDS:
-        raise ValueError(f"`kind` must be one of {FORMATION_KINDS}, got {kind!r}")
-    spec = formation_parameters()
-    spec_in, rules = spec["inputs"], spec["rules"]
-    table = RuleTable(
-        tuple(rules["columns"][:2]), tuple(rules["columns"][2:]), tuple(map(tuple, rules["table"]))
-    )
-    return build_system(
-        [
-            (name, spec_in["domain"], spec_in["terms"], spec_in["unit"])
-            for name in spec_in["names"]
-        ],
-        paper_parameters()["outputs"],
-        table,
-        type2=kind == "it2",
-        fou_scale=fou_scale,
-        t_norm=t_norm,
-    )
 
 
 def formation_errors(obs):
@@ -176,12 +110,15 @@ def formation_errors(obs):
 
 def _formation_errors(obs):
     """:func:`formation_errors` with the unchecked kinematics (the simulator's arrays)."""
-    a, phi = _separation_bearing(obs.leader_pose, obs.pose, obs.b)
-    err = _follower_error(a, phi, obs.a_d, obs.phi_d, obs.leader_pose[..., 2], obs.pose[..., 2])
+    a, phi = separation_bearing_unchecked(obs.leader_pose, obs.pose, obs.b)
+    err = follower_error_unchecked(
+        a, phi, obs.a_d, obs.phi_d, obs.leader_pose[..., 2], obs.pose[..., 2]
+    )
     return np.where(obs.leader_visible[..., None], err, 0.0)
 
 
-def obstacle_ranges(obs, ranges, *, sensor, tolerance_px, keep_below_px=0.0):
+def obstacle_ranges(obs, ranges, *, sensor, tolerance_px, keep_below_px=0.0,
+                    radius=constants.ROBOT_RADIUS_PX):  # fmt: skip
     """Return readings with the robot's own leader removed (read as "nothing in range").
 
     A reading within ``tolerance_px`` of what the sensor would read of the leader's disc alone
@@ -201,7 +138,9 @@ def obstacle_ranges(obs, ranges, *, sensor, tolerance_px, keep_below_px=0.0):
     """
     pose, leader_pose = np.asarray(obs.pose, dtype=float), np.asarray(obs.leader_pose, dtype=float)
     visible = np.asarray(obs.leader_visible, dtype=bool)
-    expected = _leader_ranges(pose, leader_pose, visible, sensor=sensor)  # = leader_ranges
+    expected = leader_ranges_compiled(
+        pose, leader_pose, visible, sensor=sensor, radius=radius
+    )  # = leader_ranges
     echo = (np.abs(ranges - expected) <= tolerance_px) & (ranges >= keep_below_px)
     return np.where(echo, sensor.max_range, ranges)
 
@@ -209,7 +148,7 @@ def obstacle_ranges(obs, ranges, *, sensor, tolerance_px, keep_below_px=0.0):
 class _FollowerBase:
     """Shared plumbing: held readings, the leader's echo removed, the goal weight."""
 
-    def __init__(self, *, arbitration, sensor, leader_tolerance_px):
+    def __init__(self, *, arbitration, sensor, leader_tolerance_px, radius):
         if not isinstance(arbitration, Arbitration):
             raise TypeError(
                 f"`arbitration` must be an Arbitration, got {type(arbitration).__name__}"
@@ -220,9 +159,13 @@ class _FollowerBase:
         if not (math.isfinite(tol) and tol >= 0):
             raise ValueError(f"`leader_tolerance_px` must be finite and >= 0, got {tol}")
         self.arbitration, self.sensor, self.tolerance = arbitration, sensor, tol
+        radius = float(radius)
+        if not (math.isfinite(radius) and radius > 0):
+            raise ValueError(f"`radius` must be finite and positive, got {radius}")
+        self.radius = radius
         #: A leader nearer than this (rim to rim, px) is avoided like an obstacle: half the
-        #: rim gap at the default formation spot (a_d + b - 2 r = 35 px).
-        self.leader_clearance = constants.ROBOT_RADIUS_PX
+        #: rim gap at the default formation spot (a_d + b - 2 r = 35 px for the paper's robot).
+        self.leader_clearance = radius
 
     def _base_state(self, n_runs, n_robots):
         return {
@@ -240,7 +183,8 @@ class _FollowerBase:
     def _obstacles(self, obs, ranges):
         """The readings with the leader's echo removed, and the goal weight they give."""
         obstacles = obstacle_ranges(obs, ranges, sensor=self.sensor, tolerance_px=self.tolerance,
-                                    keep_below_px=self.leader_clearance)  # fmt: skip
+                                    keep_below_px=self.leader_clearance,
+                                    radius=self.radius)  # fmt: skip
         return obstacles, self.arbitration.goal_weight(obstacles)
 
 
@@ -252,7 +196,7 @@ class FuzzyFollower(_FollowerBase):
     avoid_flc : fuzzy system
         The paper's obstacle controller, ``(left, front, right) -> (rpm, deg)``.
     formation_flc : fuzzy system
-        ``(e_x, e_y) -> (rpm, deg)`` (:func:`formation_flc`).
+        ``(e_x, e_y) -> (rpm, deg)`` (:func:`formation.fuzzy.formation_flc`).
     scaling : OutputScaling
         rpm and degrees to px/s and rad/s (the same as the leaders').
     arbitration : Arbitration
@@ -261,6 +205,9 @@ class FuzzyFollower(_FollowerBase):
         The sensor layout, to recognise the leader's echo.
     leader_tolerance_px : float
         How close a reading must be to the expected echo of the leader to be read as it, px.
+    radius : float
+        The robots' radius, px (``SimConfig.robot_radius``): the leader's expected echo, and the
+        rim gap below which the leader is avoided like an obstacle.
 
     Notes
     -----
@@ -273,6 +220,7 @@ class FuzzyFollower(_FollowerBase):
 
     Examples
     --------
+    >>> from formation.fuzzy import formation_flc
     >>> from formation.fuzzy import paper_flc
     >>> from formation.controllers.common import paper_scaling
     >>> f = FuzzyFollower(paper_flc("it2"), formation_flc("it2"), scaling=paper_scaling())
@@ -289,26 +237,26 @@ class FuzzyFollower(_FollowerBase):
         arbitration=Arbitration(),
         sensor=SensorModel(),
         leader_tolerance_px=10.0,
+        radius=constants.ROBOT_RADIUS_PX,
     ):
-        super().__init__(
-            arbitration=arbitration, sensor=sensor, leader_tolerance_px=leader_tolerance_px
-        )
+        super().__init__(arbitration=arbitration, sensor=sensor,
+                         leader_tolerance_px=leader_tolerance_px, radius=radius)  # fmt: skip
         if not isinstance(scaling, OutputScaling):
             raise TypeError(f"`scaling` must be an OutputScaling, got {type(scaling).__name__}")
         self.avoid_flc, self.formation_flc, self.scaling = avoid_flc, formation_flc, scaling
         self.zero_error_rpm = float(formation_flc.infer(np.zeros(2))[0])
-        self._rows_ok = _rows_safe(avoid_flc, formation_flc)
+        self._rows_ok = rows_safe(avoid_flc, formation_flc)
 
     def init_state(self, n_runs, n_robots):
         """Return the per-run state: the last valid readings."""
         return self._base_state(n_runs, n_robots)
 
-    def _commands(self, obs, ranges, infer):
+    def _commands(self, obs, ranges):
         """``(v, omega)`` from an observation (or its rows) and the held readings."""
         obstacles, weight = self._obstacles(obs, ranges)
         err = _formation_errors(obs)
-        avoid = infer(self.avoid_flc, obstacles)
-        keep = infer(self.formation_flc, err[..., :2])
+        avoid = infer_clipped(self.avoid_flc, obstacles)
+        keep = infer_clipped(self.formation_flc, err[..., :2])
         k = self.scaling
         v_m = obs.leader_velocity[..., 0]
         v = (1 - weight) * k.velocity(avoid[..., 0]) + weight * (
@@ -321,7 +269,7 @@ class FuzzyFollower(_FollowerBase):
     def __call__(self, obs, state):
         """Return ``(v, omega, state)`` for every robot, shape (runs, robots)."""
         ranges, last = hold_dropped(obs.ranges, obs.valid, state["last_ranges"])
-        v, omega = self._commands(obs, ranges, _infer_batch)
+        v, omega = self._commands(obs, ranges)
         return v, omega, {"last_ranges": last}
 
     def masked(self, obs, state, used):
@@ -337,11 +285,7 @@ class FuzzyFollower(_FollowerBase):
         if used.any():
             names = ("pose", "leader_pose", "leader_visible", "leader_velocity", "a_d",
                      "phi_d", "b")  # fmt: skip
-            n_robots = used.shape[1]
-            v[used], omega[used] = self._commands(
-                _rows(obs, used, names), ranges[used],
-                lambda flc, x: _infer_rows(flc, x, n_robots),
-            )  # fmt: skip
+            v[used], omega[used] = self._commands(used_rows(obs, used, names), ranges[used])
         return v, omega, {"last_ranges": last}
 
 
@@ -360,7 +304,7 @@ class PIDFollower(_FollowerBase):
         Control period, s.
     v_limit, omega_limit : float
         Actuator limits, px/s and rad/s (anti-windup limits of the PIDs).
-    arbitration, sensor, leader_tolerance_px
+    arbitration, sensor, leader_tolerance_px, radius
         As in :class:`FuzzyFollower`.
 
     Notes
@@ -401,10 +345,10 @@ class PIDFollower(_FollowerBase):
         arbitration=Arbitration(),
         sensor=SensorModel(),
         leader_tolerance_px=10.0,
+        radius=constants.ROBOT_RADIUS_PX,
     ):
-        super().__init__(
-            arbitration=arbitration, sensor=sensor, leader_tolerance_px=leader_tolerance_px
-        )
+        super().__init__(arbitration=arbitration, sensor=sensor,
+                         leader_tolerance_px=leader_tolerance_px, radius=radius)  # fmt: skip
         self.gains = {"x": gains_x, "y": gains_y, "theta": gains_theta, "avoid": gains_avoid}
         for name, g in self.gains.items():
             if not isinstance(g, PIDGains):
@@ -470,7 +414,7 @@ class DOKFollower(_FollowerBase):
         Control period, s.
     omega_limit : float
         Turn-rate limit, rad/s (anti-windup limit of the avoidance PID).
-    arbitration, sensor, leader_tolerance_px
+    arbitration, sensor, leader_tolerance_px, radius
         As in :class:`FuzzyFollower`.
 
     Notes
@@ -500,10 +444,10 @@ class DOKFollower(_FollowerBase):
         arbitration=Arbitration(),
         sensor=SensorModel(),
         leader_tolerance_px=10.0,
+        radius=constants.ROBOT_RADIUS_PX,
     ):
-        super().__init__(
-            arbitration=arbitration, sensor=sensor, leader_tolerance_px=leader_tolerance_px
-        )
+        super().__init__(arbitration=arbitration, sensor=sensor,
+                         leader_tolerance_px=leader_tolerance_px, radius=radius)  # fmt: skip
         for name, value in (("k_a", k_a), ("k_phi", k_phi)):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"`{name}` must be finite and positive, got {value!r}")

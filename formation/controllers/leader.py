@@ -30,15 +30,15 @@ from formation import constants
 from formation.controllers.common import (
     Arbitration,
     OutputScaling,
-    _infer_batch,
-    _infer_rows,
-    _rows,
-    _rows_safe,
     goal_heading_error,
     hold_dropped,
+    infer_clipped,
+    rows_safe,
+    used_rows,
 )
 from formation.controllers.pid import PIDGains, pid_init, pid_step
-from formation.sim import Role
+from formation.sensors import SensorModel
+from formation.sim.protocol import Role
 
 __all__ = ["FuzzyLeader", "PIDLeader", "avoidance_error", "turn_side"]
 
@@ -48,8 +48,9 @@ def _held_ranges(obs, state):
     return hold_dropped(obs.ranges, obs.valid, state["last_ranges"])
 
 
-def _initial_ranges(n_runs, n_robots, n_sensors=3):
-    return np.full((n_runs, n_robots, n_sensors), constants.SENSOR_MAX_RANGE_PX)
+def _initial_ranges(n_runs, n_robots, sensor):
+    """Nothing in range yet: every sensor at the model's maximum (the last valid readings)."""
+    return np.full((n_runs, n_robots, len(sensor.angles)), sensor.max_range)
 
 
 class FuzzyLeader:
@@ -64,6 +65,9 @@ class FuzzyLeader:
         rpm and degrees to px/s and rad/s.
     arbitration : Arbitration
         Avoidance/goal blending, the same for every leader.
+    sensor : SensorModel
+        The sensors the readings come from (the simulation's ``SimConfig.sensor``): before a
+        first valid reading, every sensor reads its maximum range.
 
     Notes
     -----
@@ -87,31 +91,31 @@ class FuzzyLeader:
     ['last_ranges']
     """
 
-    def __init__(self, flc, *, scaling: OutputScaling, arbitration=Arbitration()):
+    def __init__(self, flc, *, scaling: OutputScaling, arbitration=Arbitration(),
+                 sensor=SensorModel()):  # fmt: skip
         if not isinstance(scaling, OutputScaling):
             raise TypeError(f"`scaling` must be an OutputScaling, got {type(scaling).__name__}")
         if not isinstance(arbitration, Arbitration):
             raise TypeError(
                 f"`arbitration` must be an Arbitration, got {type(arbitration).__name__}"
             )
-        self.flc, self.scaling, self.arbitration = flc, scaling, arbitration
-        self._rows_ok = _rows_safe(flc)
+        if not isinstance(sensor, SensorModel):
+            raise TypeError(f"`sensor` must be a SensorModel, got {type(sensor).__name__}")
+        self.flc, self.scaling, self.arbitration, self.sensor = flc, scaling, arbitration, sensor
+        self._rows_ok = rows_safe(flc)
 
     def init_state(self, n_runs, n_robots):
         """Return the per-run state: the last valid readings (the sensor maximum at first)."""
-        return {"last_ranges": _initial_ranges(n_runs, n_robots)}
+        return {"last_ranges": _initial_ranges(n_runs, n_robots, self.sensor)}
 
     def avoid(self, ranges):
         """Return the fuzzy controller's ``(v, omega)`` for readings ``(..., 3)``."""
-        return self._avoid(ranges, _infer_batch)
-
-    def _avoid(self, ranges, infer):
-        out = infer(self.flc, ranges)
+        out = infer_clipped(self.flc, ranges)
         return self.scaling.velocity(out[..., 0]), self.scaling.omega(out[..., 1])
 
-    def _commands(self, ranges, pose, target, infer):
+    def _commands(self, ranges, pose, target):
         """``(v, omega)`` from held readings, poses and targets of matching shapes."""
-        v, w_avoid = self._avoid(ranges, infer)
+        v, w_avoid = self.avoid(ranges)
         e_goal = goal_heading_error(pose, target)
         w_goal = self.scaling.steering_gain * e_goal
         weight = self.arbitration.goal_weight(ranges)
@@ -121,7 +125,7 @@ class FuzzyLeader:
     def __call__(self, obs, state):
         """Return ``(v, omega, state)`` for every robot, shape (runs, robots)."""
         ranges, last = _held_ranges(obs, state)
-        v, omega = self._commands(ranges, obs.pose, obs.target[:, None, :], _infer_batch)
+        v, omega = self._commands(ranges, obs.pose, obs.target[:, None, :])
         return v, omega, {"last_ranges": last}
 
     def masked(self, obs, state, used):
@@ -136,12 +140,8 @@ class FuzzyLeader:
         ranges, last = _held_ranges(obs, state)
         v, omega = np.zeros(used.shape), np.zeros(used.shape)
         if used.any():
-            rows = _rows(obs, used, ("pose", "target"))
-            n_robots = used.shape[1]
-            v[used], omega[used] = self._commands(
-                ranges[used], rows.pose, rows.target,
-                lambda flc, x: _infer_rows(flc, x, n_robots),
-            )  # fmt: skip
+            rows = used_rows(obs, used, ("pose", "target"))
+            v[used], omega[used] = self._commands(ranges[used], rows.pose, rows.target)
         return v, omega, {"last_ranges": last}
 
 
@@ -249,6 +249,9 @@ class PIDLeader:
         Control period, s.
     omega_limit : float
         The actuator's turn-rate limit, rad/s (the PID's anti-windup limit).
+    sensor : SensorModel
+        The sensors the readings come from (``SimConfig.sensor``): the avoidance error
+        normalises readings by its maximum range.
 
     Notes
     -----
@@ -266,7 +269,14 @@ class PIDLeader:
     """
 
     def __init__(
-        self, gains: PIDGains, *, cruise_px_s, arbitration=Arbitration(), dt, omega_limit=np.inf
+        self,
+        gains: PIDGains,
+        *,
+        cruise_px_s,
+        arbitration=Arbitration(),
+        dt,
+        omega_limit=np.inf,
+        sensor=SensorModel(),
     ):
         if not isinstance(gains, PIDGains):
             raise TypeError(f"`gains` must be PIDGains, got {type(gains).__name__}")
@@ -275,14 +285,16 @@ class PIDLeader:
             raise ValueError(f"`cruise_px_s` must be finite and positive, got {cruise_px_s}")
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"`dt` must be finite and positive, got {dt}")
+        if not isinstance(sensor, SensorModel):
+            raise TypeError(f"`sensor` must be a SensorModel, got {type(sensor).__name__}")
         self.gains, self.cruise, self.arbitration = gains, cruise_px_s, arbitration
-        self.dt, self.omega_limit = dt, float(omega_limit)
+        self.dt, self.omega_limit, self.sensor = dt, float(omega_limit), sensor
 
     def init_state(self, n_runs, n_robots):
         """Return the per-run state: PID memory, turn side, blocked front, last valid readings."""
         return {
             **pid_init((n_runs, n_robots)),
-            "last_ranges": _initial_ranges(n_runs, n_robots),
+            "last_ranges": _initial_ranges(n_runs, n_robots, self.sensor),
             "side": np.ones((n_runs, n_robots)),
             "blocked": np.zeros((n_runs, n_robots), dtype=bool),
         }
@@ -297,7 +309,8 @@ class PIDLeader:
         toward_goal = np.where(e_goal >= 0, 1.0, -1.0)
         blocked = ranges[..., 1] < self.arbitration.clear_px
         side = turn_side(ranges, np.where(state["blocked"], state["side"], toward_goal))
-        error = (1.0 - weight) * avoidance_error(ranges, side=side) + weight * e_goal
+        avoid = avoidance_error(ranges, side=side, max_range=self.sensor.max_range)
+        error = (1.0 - weight) * avoid + weight * e_goal
         pid = {k: state[k] for k in ("integral", "previous", "derivative", "primed")}
         omega, new = pid_step(error, pid, gains=self.gains, dt=self.dt, limit=self.omega_limit)
         leading = obs.role == Role.LEADER

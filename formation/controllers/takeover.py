@@ -24,7 +24,7 @@ import numpy as np
 
 from formation import numerics
 from formation.kinematics import wrap_angle
-from formation.sim import Role
+from formation.sim.protocol import Role
 
 __all__ = ["TakeOver"]
 

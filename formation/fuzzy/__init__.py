@@ -13,9 +13,12 @@ References
 
 from formation.fuzzy.inference import T_NORMS, firing_interval, t_norm
 from formation.fuzzy.paper import (
+    FORMATION_KINDS,
     PAPER_KINDS,
     PARAMETERS_PATH,
     RULE_READINGS,
+    formation_flc,
+    formation_parameters,
     paper_flc,
     paper_parameters,
     paper_rules,
@@ -60,6 +63,7 @@ __all__ = [
     "ANY",
     "CENTROID_METHODS",
     "DEFUZZIFIERS",
+    "FORMATION_KINDS",
     "OUT_OF_DOMAIN",
     "PAPER_KINDS",
     "PARAMETERS_PATH",
@@ -82,6 +86,8 @@ __all__ = [
     "centroid",
     "control_surface",
     "firing_interval",
+    "formation_flc",
+    "formation_parameters",
     "gaussian",
     "karnik_mendel_trace",
     "midpoint",

@@ -15,7 +15,7 @@ References
 
 import numpy as np
 
-from formation.fuzzy._validation import choice, finite_array, first_bad
+from formation._validation import choice, finite_array, first_bad
 
 __all__ = ["T_NORMS", "firing_interval", "t_norm"]
 

@@ -20,15 +20,18 @@ References
 import tomllib
 
 from formation._data import data_path
-from formation.fuzzy._validation import choice, finite_float
+from formation._validation import choice, finite_float
 from formation.fuzzy.sets import GaussianSet, IT2GaussianSet
 from formation.fuzzy.systems import InputVariable, IT2System, OutputVariable, RuleTable, T1System
 
 __all__ = [
+    "FORMATION_KINDS",
     "PAPER_KINDS",
     "PARAMETERS_PATH",
     "RULE_READINGS",
     "build_system",
+    "formation_flc",
+    "formation_parameters",
     "paper_flc",
     "paper_parameters",
     "paper_rules",
@@ -230,3 +233,66 @@ def build_system(inputs, outputs, rules, *, type2, fou_scale=1.0, t_norm="produc
     if type2:
         return IT2System(input_vars, output_vars, rules, t_norm=t_norm)
     return T1System(input_vars, output_vars, rules, t_norm=t_norm, defuzzifier=defuzzifier)
+
+
+# --- the follower's formation-keeping controller (ours, errata C3) ----------------------------
+
+
+#: Kinds of the formation-keeping fuzzy controller.
+FORMATION_KINDS = ("it2", "t1")
+
+
+def formation_parameters():
+    """Read the formation controller's sets and rules (``data/fuzzy/formation_controllers.toml``).
+
+    Examples
+    --------
+    >>> formation_parameters()["inputs"]["names"]
+    ['e_x', 'e_y']
+    """
+    with data_path("fuzzy", "formation_controllers.toml").open("rb") as handle:
+        return tomllib.load(handle)
+
+
+def formation_flc(kind, *, fou_scale=1.0, t_norm="product"):
+    """Build the follower's formation-keeping fuzzy controller (our design; errata C3).
+
+    Parameters
+    ----------
+    kind : {"it2", "t1"}
+        Interval type-2 sets with uncertain means, or their type-1 principal sets.
+    fou_scale : float
+        IT2 only: scales every set's spread of means (0 gives the type-1 controller).
+    t_norm : {"product", "minimum"}
+        The antecedents' t-norm.
+
+    Returns
+    -------
+    IT2System or T1System
+        ``infer`` maps ``(e_x, e_y)`` in px, each in [-150, 150], to the paper's
+        ``(velocity rpm, steering deg)``: the output sets are those of the paper's controllers.
+
+    Examples
+    --------
+    >>> flc = formation_flc("it2")
+    >>> flc.infer([0.0, 0.0]).round(6).tolist()  # on the spot: as fast as the leader, straight
+    [200.0, 0.0]
+    """
+    if kind not in FORMATION_KINDS:
+        raise ValueError(f"`kind` must be one of {FORMATION_KINDS}, got {kind!r}")
+    spec = formation_parameters()
+    spec_in, rules = spec["inputs"], spec["rules"]
+    table = RuleTable(
+        tuple(rules["columns"][:2]), tuple(rules["columns"][2:]), tuple(map(tuple, rules["table"]))
+    )
+    return build_system(
+        [
+            (name, spec_in["domain"], spec_in["terms"], spec_in["unit"])
+            for name in spec_in["names"]
+        ],
+        paper_parameters()["outputs"],
+        table,
+        type2=kind == "it2",
+        fou_scale=fou_scale,
+        t_norm=t_norm,
+    )

@@ -47,15 +47,17 @@ import math
 import numpy as np
 
 from formation import numerics
-from formation.fuzzy._validation import choice, finite_array, first_bad
+from formation._validation import choice, finite_array, first_bad
 
 __all__ = [
     "CENTROID_METHODS",
     "TYPE_REDUCTION_METHODS",
     "centroid",
+    "divide_where_positive",
     "karnik_mendel_trace",
     "midpoint",
     "nie_tan",
+    "switch_point_matrix",
     "type_reduce",
     "uncertainty_bounds",
     "wu_mendel",
@@ -574,7 +576,7 @@ def _eiasc_left(y, f_lower, f_upper):
     for i in range(m):
         a = a + np.where(done, 0.0, y[..., i] * delta[..., i])
         b = b + np.where(done, 0.0, delta[..., i])
-        current = _divide(a, b, np.nan)  # 0/0 while no firing rule is counted: go on
+        current = divide_where_positive(a, b, np.nan)  # 0/0 while no firing rule is counted: go on
         stop = ~done & ((i == m - 1) | (current <= y[..., min(i + 1, m - 1)]))
         result = np.where(stop, current, result)
         done |= stop
@@ -592,7 +594,7 @@ def _switch_left(y, f_lower, f_upper):
     """Evaluate all ``M + 1`` switch points for ``yl`` on sorted ``y``; keep the smallest."""
     num = _prefix(y * f_upper) + _suffix(y * f_lower)
     den = _prefix(f_upper) + _suffix(f_lower)  # sums of non-negative terms: 0 only if all are
-    return _divide(num, den, np.inf).min(axis=-1)
+    return divide_where_positive(num, den, np.inf).min(axis=-1)
 
 
 def _switch_right(y, f_lower, f_upper):
@@ -618,12 +620,12 @@ def _exhaustive(y_left, y_right, f_lower, f_upper):
     corners = (np.arange(2**m)[:, None] >> np.arange(m)) & 1  # (2**M, M): 1 = upper firing
     up, lo = corners.T.astype(float), (1 - corners).T.astype(float)  # (M, 2**M)
     den = numerics.matmul(f_lower, lo) + numerics.matmul(f_upper, up)
-    yl = _divide(
+    yl = divide_where_positive(
         numerics.matmul((y_left * f_lower), lo) + numerics.matmul((y_left * f_upper), up),
         den,
         np.inf,
     ).min(axis=-1)
-    yr = _divide(
+    yr = divide_where_positive(
         numerics.matmul((y_right * f_lower), lo) + numerics.matmul((y_right * f_upper), up),
         den,
         -np.inf,
@@ -631,14 +633,27 @@ def _exhaustive(y_left, y_right, f_lower, f_upper):
     return yl, yr
 
 
-def _divide(num, den, empty):
-    """``num / den`` where ``den > 0``, ``empty`` elsewhere, without warnings."""
+def divide_where_positive(num, den, empty):
+    """Return ``num / den`` where ``den > 0`` and ``empty`` elsewhere, without warnings.
+
+    Parameters
+    ----------
+    num, den : array_like
+        Numerator and denominator; broadcast together.
+    empty : float
+        The value where ``den <= 0`` (a rule base that fires nothing, Eqs 20-21).
+
+    Returns
+    -------
+    ndarray
+        The broadcast shape of ``num`` and ``den``.
+    """
     out = np.full(np.broadcast_shapes(np.shape(num), np.shape(den)), empty)
     return np.divide(num, den, out=out, where=den > 0)
 
 
 def _safe_ratio(num, den, fallback):
-    return np.where(den > 0, _divide(num, den, 0.0), fallback)
+    return np.where(den > 0, divide_where_positive(num, den, 0.0), fallback)
 
 
 _ALGORITHMS = {
@@ -652,7 +667,7 @@ _ALGORITHMS = {
 # --- the systems' engine ------------------------------------------------------------------
 
 
-def _switch_point_matrix(z):
+def switch_point_matrix(z):
     """Linear maps giving the weighted average of ``z`` at every distinct switch point.
 
     For fixed consequents the switch-point sums are linear in the firing strengths. Rules with

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from formation import numerics
-from formation.fuzzy._validation import finite_float, ordered, positive_float
+from formation._validation import finite_float, ordered, positive_float
 
 __all__ = [
     "FuzzySet",

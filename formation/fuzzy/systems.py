@@ -32,9 +32,9 @@ from types import MappingProxyType
 import numpy as np
 
 from formation import numerics
-from formation.fuzzy._validation import choice, finite_float, first_bad
+from formation._validation import choice, finite_float, first_bad
 from formation.fuzzy.inference import T_NORMS
-from formation.fuzzy.reduction import _divide, _switch_point_matrix, centroid
+from formation.fuzzy.reduction import centroid, divide_where_positive, switch_point_matrix
 from formation.fuzzy.sets import FuzzySet
 
 __all__ = [
@@ -387,7 +387,7 @@ class _Antecedents:
         f = gathered.prod(axis=-1) if self.t_norm == "product" else gathered.min(axis=-1)
         if normalised:
             largest = f[..., (self.blocks - 1) * self.n_rules :].max(axis=-1, keepdims=True)
-            f = _divide(f, largest, 0.0)
+            f = divide_where_positive(f, largest, 0.0)
         return f
 
     def grades(self, x):
@@ -601,7 +601,7 @@ class IT2System(_RuleSystem):
         # (minimise -y_right). One matrix maps the firing to every side's sums at every
         # candidate switch point, laid out candidate-major: column k * n_sides + side. Sides
         # with fewer candidates repeat their last one, which leaves the minimum unchanged.
-        sides = [_switch_point_matrix(z) for z in (*y_left, *(-y_right))]
+        sides = [switch_point_matrix(z) for z in (*y_left, *(-y_right))]
         n_candidates = max(num.shape[1] for num, _ in sides)
 
         def layout(which):
@@ -846,7 +846,9 @@ class T1System(_RuleSystem):
             sums = numerics.matmul(f, self._matrix)
             q = self.n_outputs
             return np.where(
-                sums[..., q:] > 0, _divide(sums[..., :q], sums[..., q:], 0.0), self._fallback
+                sums[..., q:] > 0,
+                divide_where_positive(sums[..., :q], sums[..., q:], 0.0),
+                self._fallback,
             )
         return self._centroid_defuzzify(f)
 
@@ -868,7 +870,7 @@ class T1System(_RuleSystem):
                         implied = np.minimum(activation[:, t : t + 1], mf[t])
                     np.maximum(aggregate, implied, out=aggregate)
                 num, den = numerics.matmul(aggregate, np.stack([num_w, den_w], axis=-1)).T
-                value = np.where(den > 0, _divide(num, den, 0.0), self._fallback[o])
+                value = np.where(den > 0, divide_where_positive(num, den, 0.0), self._fallback[o])
                 out[start : start + chunk.shape[0], o] = value
         return out.reshape(*f.shape[:-1], q)
 

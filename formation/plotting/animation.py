@@ -14,7 +14,7 @@ from matplotlib.animation import FuncAnimation
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from formation.plotting.runs import _ROBOT_COLOURS
+from formation.plotting.style import ROBOT_COLOURS
 from formation.plotting.world import draw_world
 
 __all__ = ["animate_run", "animation_html", "frame_samples"]
@@ -71,7 +71,7 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
 
     Parameters
     ----------
-    scenario : formation.experiments.Scenario
+    scenario : formation.studies.scenario.Scenario
         A finished scenario, run with ``record=True``.
     run : int
         Which run of the batch.
@@ -101,7 +101,7 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
 
     Examples
     --------
-    >>> from formation.experiments import run_scenario
+    >>> from formation.studies.scenario import run_scenario
     >>> from formation.sim import SimConfig
     >>> sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=2.0))
     >>> anim = animate_run(sc, frames=5, dpi=20)
@@ -121,7 +121,7 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
     poses = res.poses[:n, run]
     k_robots = poses.shape[1]
     radius = res.config.robot_radius
-    colours = [_ROBOT_COLOURS[i % len(_ROBOT_COLOURS)] for i in range(k_robots)]
+    colours = [ROBOT_COLOURS[i % len(ROBOT_COLOURS)] for i in range(k_robots)]
     failed_at = np.full(k_robots, np.inf)
     ev = res.events[(res.events["run"] == run) & (res.events["kind"] == "leader-failure")]
     for row in ev.itertuples():
@@ -188,7 +188,7 @@ def animation_html(animation):
 
     Examples
     --------
-    >>> from formation.experiments import run_scenario
+    >>> from formation.studies.scenario import run_scenario
     >>> from formation.sim import SimConfig
     >>> sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=0.5))
     >>> html = animation_html(animate_run(sc, frames=3, dpi=20))

@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from formation.metrics import FAILURE_OUTCOMES
-from formation.plotting.world import _axes
+from formation.plotting.style import axes_or_new
 from formation.sensors import SensorModel
 
 __all__ = ["OUTCOME_COLOURS", "plot_disc_view", "plot_failure_outcomes"]
@@ -51,7 +51,7 @@ def plot_failure_outcomes(recovery, ax=None, *, label=("env", "leader"), title=N
     >>> [round(float(b.get_width()), 2) for b in bars["completed"]]
     [0.75]
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     n = recovery["leader_failed"].to_numpy(dtype=float)
     with np.errstate(invalid="ignore", divide="ignore"):
         shares = {c: np.where(n > 0, recovery[c].to_numpy() / n, 0.0) for c in FAILURE_OUTCOMES}
@@ -80,7 +80,7 @@ def plot_disc_view(t, bearing, half_width, ax=None, *, sensor=SensorModel(), lab
         Times, s.
     bearing, half_width : (T,) array_like
         The disc's bearing and half-width from the observer, rad
-        (:func:`formation.metrics.disc_view`).
+        (:func:`formation.sensors.disc_view`).
     ax : matplotlib.axes.Axes, optional
         Where to draw.
     sensor : formation.sensors.SensorModel
@@ -100,7 +100,7 @@ def plot_disc_view(t, bearing, half_width, ax=None, *, sensor=SensorModel(), lab
     >>> band.get_label()
     'other robot'
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     t = np.asarray(t, dtype=float)
     lo = np.degrees(np.asarray(bearing, dtype=float) - np.asarray(half_width, dtype=float))
     hi = np.degrees(np.asarray(bearing, dtype=float) + np.asarray(half_width, dtype=float))

@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from formation.plotting.world import _axes, draw_robots
+from formation.plotting.style import axes_or_new
+from formation.plotting.world import draw_robots
 
 __all__ = ["plot_formation"]
 
@@ -29,11 +30,11 @@ def plot_formation(formation, ax=None, *, leader_pose=(0.0, 0.0, 0.0), title=Non
 
     Examples
     --------
-    >>> from formation.shapes import formation_shape
+    >>> from formation.sim import formation_shape
     >>> len(plot_formation(formation_shape("wedge", 5, spacing=70.0, b=10.0)))
     5
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     poses = formation.start_poses(leader_pose)
     draw_robots(poses, ax=ax)
     links = []

@@ -6,9 +6,11 @@ References
    Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
 """
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Rectangle
+
+from formation.fuzzy.systems import IT2System, T1System
+from formation.plotting.style import axes_or_new
 
 __all__ = [
     "block_diagram_stages",
@@ -20,10 +22,6 @@ __all__ = [
 
 #: Line colours of the paper's Fig. 3(b): upper MFs red, lower MFs blue.
 UPPER_COLOUR, LOWER_COLOUR = "tab:red", "tab:blue"
-
-
-def _axes(ax):
-    return plt.subplots()[1] if ax is None else ax
 
 
 def plot_fuzzy_variable(variable, *, ax=None, n=601):
@@ -55,7 +53,7 @@ def plot_fuzzy_variable(variable, *, ax=None, n=601):
     >>> len(artists)
     8
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, None)
     x = np.linspace(*variable.domain, n)
     drawn = []
     for term, fuzzy_set in variable.terms.items():
@@ -102,7 +100,7 @@ def plot_firing_boxes(y_left, y_right, f_lower, f_upper, *, interval=None, label
     >>> len(artists)
     2
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, None)
     drawn = []
     y_left, y_right = np.asarray(y_left, float), np.asarray(y_right, float)
     f_lower, f_upper = np.asarray(f_lower, float), np.asarray(f_upper, float)
@@ -156,7 +154,7 @@ def plot_control_surface(u, v, z, *, ax=None, levels=21, cmap="viridis", vmin=No
     >>> type(cs).__name__
     'QuadContourSet'
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, None)
     return ax.contourf(u, v, z, levels=levels, cmap=cmap, vmin=vmin, vmax=vmax)
 
 
@@ -185,8 +183,6 @@ def block_diagram_stages(system):
     >>> len(block_diagram_stages(paper_flc("t1-8")))
     5
     """
-    from formation.fuzzy.systems import IT2System, T1System
-
     if not isinstance(system, IT2System | T1System):
         raise ValueError(
             f"`system` must be an IT2System or a T1System, got {type(system).__name__}"
@@ -234,7 +230,7 @@ def plot_block_diagram(system, *, ax=None):
     >>> sorted(plot_block_diagram(paper_flc("t1-27")))[:2]
     ['Defuzzifier', 'Fuzzifier']
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, None)
     stages = block_diagram_stages(system)
     width, height, gap = 1.45, 0.7, 0.3
     boxes = {}

@@ -3,20 +3,14 @@
 Every function takes ``ax=None`` (a new figure when omitted) and returns the artists it drew.
 """
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.patches import Arc, Circle
 
 from formation import kinematics
 from formation.constants import ROBOT_RADIUS_PX
+from formation.plotting.style import axes_or_new
 
 __all__ = ["draw_robot", "plot_formation_geometry", "plot_paths"]
-
-
-def _axes(ax):
-    if ax is None:
-        _, ax = plt.subplots(figsize=(6, 5))
-    return ax
 
 
 def draw_robot(pose, *, ax=None, radius=ROBOT_RADIUS_PX, color="C0", label=None):
@@ -43,12 +37,13 @@ def draw_robot(pose, *, ax=None, radius=ROBOT_RADIUS_PX, color="C0", label=None)
 
     Examples
     --------
+    >>> import matplotlib.pyplot as plt
     >>> drawn = draw_robot([[100.0, 300.0, 0.0], [50.0, 280.0, 0.3]])
     >>> len(drawn["bodies"]), len(drawn["headings"])
     (2, 2)
     >>> plt.close("all")
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, (6, 5))
     poses = np.asarray(pose, dtype=float).reshape(-1, 3)
     bodies, headings = [], []
     for i, (x, y, theta) in enumerate(poses):
@@ -128,12 +123,13 @@ def plot_formation_geometry(leader_pose, follower_pose, *, b, a_d=None, phi_d=No
 
     Examples
     --------
+    >>> import matplotlib.pyplot as plt
     >>> drawn = plot_formation_geometry([300.0, 250.0, 0.0], [200.0, 250.0, 0.0], b=20.0)
     >>> round(float(drawn["a"]), 2), round(float(drawn["phi"]), 3)
     (80.0, 3.142)
     >>> plt.close("all")
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, (6, 5))
     leader = np.asarray(leader_pose, dtype=float)
     follower = np.asarray(follower_pose, dtype=float)
     a, phi = kinematics.separation_bearing(leader, follower, b=b)
@@ -219,6 +215,7 @@ def plot_paths(leader_path, follower_path, *, ax=None, every=None):
 
     Examples
     --------
+    >>> import matplotlib.pyplot as plt
     >>> t = np.linspace(0.0, 1.0, 11)
     >>> path = np.stack([10 * t, 0 * t, 0 * t], axis=-1)
     >>> drawn = plot_paths(path, path - [30.0, 0.0, 0.0])
@@ -226,7 +223,7 @@ def plot_paths(leader_path, follower_path, *, ax=None, every=None):
     12
     >>> plt.close("all")
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax, (6, 5))
     leader = np.asarray(leader_path, dtype=float)
     follower = np.asarray(follower_path, dtype=float)
     every = every or max(1, len(leader) // 5)

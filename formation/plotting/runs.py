@@ -8,7 +8,8 @@ import math
 import matplotlib.pyplot as plt
 import numpy as np
 
-from formation.plotting.world import _axes, draw_trajectories, draw_world
+from formation.plotting.style import ROBOT_COLOURS, axes_or_new
+from formation.plotting.world import draw_trajectories, draw_world
 
 __all__ = ["EVENT_MARKERS", "plot_run", "plot_runs", "plot_time_series"]
 
@@ -20,16 +21,13 @@ EVENT_MARKERS = {
     "role-change": ("*", "gold", "take-over"),
 }
 
-_ROBOT_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
-                  "tab:pink", "tab:olive", "tab:cyan")  # fmt: skip
-
 
 def plot_run(scenario, run=0, ax=None, *, every=40, title=None, legend=True):
     """Draw one run like the paper's figures: world, paths, start, target, events marked.
 
     Parameters
     ----------
-    scenario : formation.experiments.Scenario
+    scenario : formation.studies.scenario.Scenario
         A finished scenario, run with ``record=True``.
     run : int
         Which run of the batch.
@@ -49,20 +47,20 @@ def plot_run(scenario, run=0, ax=None, *, every=40, title=None, legend=True):
 
     Examples
     --------
-    >>> from formation.experiments import run_scenario
+    >>> from formation.studies.scenario import run_scenario
     >>> from formation.sim import SimConfig
     >>> sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=5.0))
     >>> plot_run(sc).get_title()
     'it2 / it2: timeout at 5.0 s'
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     res = scenario.result
     n = int(res.steps[run]) + 1
     draw_world(scenario.run_world(run), ax=ax, title="")
     poses = res.poses[:n, run]
     k = poses.shape[1]
     labels = ["leader"] + [f"follower {i}" if k > 2 else "follower" for i in range(1, k)]
-    draw_trajectories(poses, ax=ax, colors=_ROBOT_COLOURS[:k], labels=labels, every=every)
+    draw_trajectories(poses, ax=ax, colors=ROBOT_COLOURS[:k], labels=labels, every=every)
     events = res.events[res.events["run"] == run]
     seen = set()
     for row in events.itertuples():
@@ -91,7 +89,7 @@ def plot_runs(scenarios, run=0, axes=None, *, every=40, titles=None, legend=True
 
     Parameters
     ----------
-    scenarios : sequence of formation.experiments.Scenario
+    scenarios : sequence of formation.studies.scenario.Scenario
         Finished scenarios, run with ``record=True``, e.g. one per controller pair on the same
         worlds.
     run : int
@@ -117,7 +115,7 @@ def plot_runs(scenarios, run=0, axes=None, *, every=40, titles=None, legend=True
 
     Examples
     --------
-    >>> from formation.experiments import run_scenario
+    >>> from formation.studies.scenario import run_scenario
     >>> from formation.sim import SimConfig
     >>> pair = [run_scenario("open", leader=k, follower=k, config=SimConfig(t_max=2.0))
     ...         for k in ("it2", "t1-8")]
@@ -147,7 +145,7 @@ def plot_time_series(scenario, run=0, robot=0, *, quantities=("v", "omega_rpm"),
 
     Parameters
     ----------
-    scenario : formation.experiments.Scenario
+    scenario : formation.studies.scenario.Scenario
         A finished scenario, run with ``record=True``.
     run, robot : int
         Which run and robot.

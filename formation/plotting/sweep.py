@@ -1,6 +1,7 @@
 """The standard figures of a sweep: success rate, time to target and collisions against noise.
 
-Each function takes a sweep's table (:func:`formation.sweep.load_results`) and draws one line
+Each function takes a sweep's table (:func:`formation.studies.sweep.load_results`) and draws one
+line
 per controller (leader / follower, and any other configuration field that varies) against a
 noise level, pooling the seeds and the jittered worlds of each point; every function takes
 ``ax=None`` and returns what it drew. :func:`save_sweep_figures` writes the three figures, one
@@ -12,9 +13,9 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from formation.metrics import success_rate
-from formation.plotting.world import _axes
-from formation.sweep import CONFIG_COLUMNS
+from formation.plotting.style import axes_or_new
+from formation.stats import success_rate
+from formation.studies.sweep import CONFIG_COLUMNS
 
 __all__ = [
     "NOISE_AXES",
@@ -91,7 +92,7 @@ def plot_success_rate(table, ax=None, *, x=None, confidence=0.95):
     x : str, optional
         The column on the x axis; :func:`sweep_axis` by default.
     confidence : float
-        Level of the Wilson interval drawn as a band (:func:`formation.metrics.wilson_interval`).
+        Level of the Wilson interval drawn as a band (:func:`formation.stats.wilson_interval`).
 
     Returns
     -------
@@ -112,7 +113,7 @@ def plot_success_rate(table, ax=None, *, x=None, confidence=0.95):
     >>> plot_success_rate(t).lines[0].get_ydata().tolist()
     [100.0, 50.0]
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     x = sweep_axis(table) if x is None else x
     for label, rows in _lines(table, x):
         r = success_rate(rows, by=[x], confidence=confidence).sort_values(x)
@@ -154,7 +155,7 @@ def plot_time_to_target(table, ax=None, *, x=None):
     >>> plot_time_to_target(t).lines[0].get_ydata().tolist()
     [15.0]
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     x = sweep_axis(table) if x is None else x
     for label, rows in _lines(table, x):
         ok = rows[rows["arrived"]]
@@ -200,7 +201,7 @@ def plot_collisions(table, ax=None, *, x=None):
     >>> plot_collisions(t).lines[0].get_ydata().tolist()
     [1.5]
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     x = sweep_axis(table) if x is None else x
     for label, rows in _lines(table, x):
         g = rows.groupby(x)["collisions"].agg(["mean", "std", "count"])
@@ -227,7 +228,7 @@ def save_sweep_figures(table, directory, *, x=None) -> list[Path]:
     Parameters
     ----------
     table : pandas.DataFrame
-        A sweep's table (:func:`formation.sweep.load_results`).
+        A sweep's table (:func:`formation.studies.sweep.load_results`).
     directory : str or os.PathLike
         An existing folder (usually the sweep's).
     x : str, optional

@@ -4,21 +4,15 @@ Every function takes ``ax=None`` (a new figure when omitted) and returns what it
 axes use the package's frame: x to the right, y up, equal aspect, pixels.
 """
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
 
 from formation import constants
+from formation.plotting.style import axes_or_new
 from formation.sensors import SensorModel, read_ranges, sensor_directions
 
 __all__ = ["draw_grid", "draw_robots", "draw_sensor_rays", "draw_trajectories", "draw_world"]
-
-
-def _axes(ax):
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5, 4.5))
-    return ax
 
 
 def draw_world(world, ax=None, *, show_target=True, show_start=True, title=None):
@@ -47,7 +41,7 @@ def draw_world(world, ax=None, *, show_target=True, show_start=True, title=None)
     >>> ax.get_title()
     'open'
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     ax.add_patch(
         Rectangle((0, 0), world.width, world.height, fill=False, lw=2.0, ec="k", zorder=3)
     )
@@ -102,7 +96,7 @@ def draw_robots(poses, ax=None, *, radius=constants.ROBOT_RADIUS_PX, colors=None
     >>> len(draw_robots([[100.0, 300.0, 0.0], [30.0, 300.0, 0.0]]))
     2
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     discs = []
     for i, (x, y, th) in enumerate(poses):
@@ -146,7 +140,7 @@ def draw_sensor_rays(world, poses, ax=None, *, sensor=None, radius=constants.ROB
     >>> draw_sensor_rays(w, [w.start]).round(1).tolist()
     [[194.6, 300.0, 300.0]]
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     sensor = SensorModel() if sensor is None else sensor
     poses = np.atleast_2d(np.asarray(poses, dtype=float))
     readings = read_ranges(world, poses, sensor=sensor, radius=radius)
@@ -195,7 +189,7 @@ def draw_trajectories(poses, ax=None, *, colors=None, labels=None, every=None):
     >>> len(draw_trajectories(p))
     2
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     poses = np.asarray(poses, dtype=float)
     lines = []
     for i in range(poses.shape[1]):
@@ -235,7 +229,7 @@ def draw_grid(grid, ax=None, *, title=None):
     >>> im.get_array().shape
     (5, 5)
     """
-    ax = _axes(ax)
+    ax = axes_or_new(ax)
     w, h = grid.size
     im = ax.imshow(
         grid.occupied, origin="lower", extent=(0, w, 0, h), cmap="Greys", vmin=0, vmax=1.4,

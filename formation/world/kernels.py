@@ -1,8 +1,9 @@
-"""The compiled sensing kernel: every robot's range readings in one pass (numba).
+"""The compiled kernels (numba) behind the fast paths of the world's geometry and the sensors.
 
-:func:`formation.sensors._ranges` casts each robot's rays against the world (box, circles and
-segments, see :func:`formation.world._cast` with ``fast=True``) and against the other robots
-(:func:`formation.sensors._robot_hits`), then reads each beam as its nearest ray. In numpy that
+:func:`formation.sensors.cast_ranges` casts each robot's rays against the world (box, circles and
+segments, see :func:`formation.world.geometry.cast_rays` with ``fast=True``) and against the other
+robots
+(:func:`formation.sensors.robot_hits`), then reads each beam as its nearest ray. In numpy that
 takes about fifteen passes over (segments, robots, rays, runs) temporaries; here it is one loop
 nest that keeps a ray batch's partial results in the L1 cache.
 
@@ -11,7 +12,7 @@ same precision: float64 for the box and the robots, float32 for circles and segm
 numpy code's ``astype(np.float32)`` casts become ``np.float32(...)``), no fused multiply-add
 (numba enables no fast-math flag unless asked, so LLVM never contracts ``a * b + c``), and
 the minimum over primitives is exact whatever its order. ``tests/test_sensors.py`` checks the
-kernel against :func:`formation.sensors._ranges_numpy` bit for bit.
+kernel against :func:`formation.sensors.cast_ranges_reference` bit for bit.
 
 *Layout.* Runs are the innermost axis, as in the numpy path: the loops over runs carry no
 dependency, so LLVM vectorises them (16 float32 lanes with AVX-512).
@@ -31,7 +32,8 @@ _INF32 = np.float32(np.inf)
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _segment_hit(ax, ay, ex, ey, axe, px, py, dx, dy, pd):
-    # formation.world._segment_hits, float32, for one segment and one ray; pd = px dy - py dx.
+    # formation.world.geometry._segment_hits, float32, for one segment and one ray; pd = px dy -
+    # py dx.
     tn = axe - (px * ey - py * ex)
     den = dx * ey - dy * ex
     sn = (dy * ax - dx * ay) - pd
@@ -45,7 +47,7 @@ def _segment_hit(ax, ay, ex, ey, axe, px, py, dx, dy, pd):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _circle_hit(cx, cy, cr, px, py, dx, dy):
-    # formation.world._cast_circles, float32, for one circle and one ray.
+    # formation.world.geometry._cast_circles, float32, for one circle and one ray.
     rx = cx - px
     ry = cy - py
     b = rx * dx + ry * dy
@@ -78,7 +80,7 @@ def _fmin(a, b):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _box_exit(xmin, xmax, ymin, ymax, px, py, dx, dy):
-    # formation.world._cast_box, float64: exit distance from the area for a ray inside it.
+    # formation.world.geometry._cast_box, float64: exit distance from the area for a ray inside it.
     tx = _fmax((xmin - px) / dx, (xmax - px) / dx)
     ty = _fmax((ymin - py) / dy, (ymax - py) / dy)
     return max(_fmin(tx, ty), 0.0)
@@ -89,7 +91,7 @@ def sense(px, py, cos_th, sin_th, present, ray_cos, ray_sin, beam_rays, radius, 
           ox, oy, box, seg, circ, out):  # fmt: skip
     """Fill ``out`` (N, B, R) with the readings of N robots in R runs.
 
-    Parameters (runs last, as in ``formation.sensors._ranges``)
+    Parameters (runs last, as in :func:`formation.sensors.cast_ranges`)
     ----------
     px, py, cos_th, sin_th : (N, R) float64
         Robot centres and the cos and sin of their headings.
@@ -187,7 +189,7 @@ def sense(px, py, cos_th, sin_th, present, ray_cos, ray_sin, beam_rays, radius, 
                             t32[r] = h
             for r in range(r_runs):
                 tk[r] = min(tk[r], np.float64(t32[r]))
-            # The other robots' discs, float64 (formation.sensors._robot_hits).
+            # The other robots' discs, float64 (formation.sensors.robot_hits).
             for j in range(n):
                 if j == i:
                     continue
@@ -260,7 +262,8 @@ def leader_echo(px, py, theta, lx, ly, visible, rays, beam_rays, radius, out):
 def distance(px, py, cols, xmin, xmax, ymin, ymax, ax, ay, ex, ey, cx, cy, cr, out):
     """Fill ``out`` (M,) with the unsigned distance from M points to the geometry (float64).
 
-    Bit for bit ``formation.sim._distance``'s numpy expression, without its (primitives, M)
+    Bit for bit :func:`formation.world.geometry.distance_to_geometry_reference`, without its
+    (primitives, M)
     temporaries: the box ``xmin, xmax, ymin, ymax`` (W,), segments ``ax, ay, ex, ey`` (S, W)
     and circles ``cx, cy, cr`` (C, W); point ``j`` is measured in world ``cols[j]`` (W is 1
     for one world for every point). The minimum over primitives is exact whatever its order;

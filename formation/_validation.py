@@ -1,4 +1,4 @@
-"""Checks shared by the fuzzy modules: each raises ``ValueError`` naming the parameter."""
+"""Checks shared by the package's rooms: each raises ``ValueError`` naming the parameter."""
 
 import math
 
@@ -51,8 +51,23 @@ def finite_array(name, value):
     return array
 
 
+def require_columns(table, name, columns):
+    """Raise unless the DataFrame ``table`` (parameter ``name``) has all of ``columns``."""
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise ValueError(f"`{name}` must have the columns {missing}, got {list(table.columns)}")
+
+
 def choice(name, value, options):
     """Raise unless ``value`` is one of ``options``."""
     if value not in options:
         raise ValueError(f"`{name}` must be one of {', '.join(map(repr, options))}, got {value!r}")
     return value
+
+
+def check_finite(name, arr):
+    """Return ``arr``; ValueError naming ``name`` and a bad value when an entry is not finite."""
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        raise ValueError(f"`{name}` must be finite, got {arr[bad].flat[0]} in it")
+    return arr

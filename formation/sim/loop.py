@@ -28,44 +28,30 @@ References
    Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
 """
 
-import math
-from dataclasses import dataclass, field
-from enum import IntEnum
-
 import numpy as np
 import pandas as pd
 
-from formation import constants, numerics
-from formation.faults import Fault
-from formation.kinematics import _unicycle_step, wrap_angle
-from formation.sensors import SENSOR_NAMES, SensorModel, _ranges, corrupt_ranges
-from formation.world import (
-    World,
-    _cast,
-    _compile,
-    _Geometry,
+from formation import numerics
+from formation.kinematics import unicycle_step_unchecked, wrap_angle
+from formation.sensors import SENSOR_NAMES, cast_ranges, corrupt_ranges
+from formation.sim.config import Formation, SimConfig
+from formation.sim.protocol import Observation, Role
+from formation.sim.result import TRACK_NAMES, SimResult
+from formation.world.geometry import (
+    DistanceTable,
+    cast_rays,
+    compile_geometry,
     disc_clearance,
-    offset_point_start,
+    disc_pair_toi,
+    distance_to_geometry,
 )
+from formation.world.model import World
 
-__all__ = [
-    "ConstantController",
-    "Formation",
-    "GoToTarget",
-    "Observation",
-    "Role",
-    "SimConfig",
-    "SimResult",
-    "set_up_worlds",
-    "simulate",
-]
+__all__ = ["simulate"]
 
 #: A robot that stops at a contact point is set back this far along its path, px, so that
 #: round-off never leaves it inside geometry.
 _CONTACT_BACKOFF_PX = 1e-6
-
-#: Spacing of the per-world distance table used as a broad phase, px.
-_TABLE_STEP_PX = 2.0
 
 #: Gaps (rim to world) below this are computed exactly for ``min_clearance_px``, px.
 _EXACT_CLEARANCE_BAND_PX = 20.0
@@ -82,713 +68,6 @@ def _reduce_robots(op, a, axis=1):
     for i in range(1, a.shape[axis]):
         out = op(out, a[(*lead, i)])
     return out
-
-
-class Role(IntEnum):
-    """A robot's role in its formation."""
-
-    LEADER = 0
-    FOLLOWER = 1
-
-
-@dataclass(frozen=True)
-class SimConfig:
-    """Simulation settings: control period, horizon, actuator limits, noise, failures.
-
-    Parameters
-    ----------
-    dt : float
-        Control period, s (> 0). Every robot's command is held constant over one period.
-    t_max : float
-        Horizon, s (> 0); a run still going at ``t_max`` ends as a timeout.
-    v_max : float
-        Largest forward velocity, px/s. Default 12: the paper's robots cruise at about
-        9 px/s (Section 3: 9.16 and 8.99 px/s), so 12 leaves room to catch up.
-    v_min : float
-        Smallest velocity, px/s, in ``[-v_max, 0]``; 0 (no reversing) by default, as the
-        paper's velocity domain is 0 to 400 rpm.
-    omega_max : float
-        Largest turn rate magnitude, rad/s. Default 3 (about 170 deg/s).
-    accel_max : float
-        Largest change of velocity, px/s^2. Default 24: 0 to ``v_max`` in 0.5 s.
-    alpha_max : float
-        Largest change of turn rate, rad/s^2. Default 15: 0 to ``omega_max`` in 0.2 s.
-    actuator_noise : float
-        Relative standard deviation of multiplicative Gaussian actuator noise, >= 0: the
-        applied ``v`` is ``v (1 + actuator_noise * z)``, likewise ``omega`` (independent
-        draws). 0 (off) by default.
-    sensor : formation.sensors.SensorModel
-        Sensor layout and error model (all errors off by default).
-    robot_radius : float
-        Robot disc radius, px (the paper's 35 px diameter).
-    leader_fails_at : float or None
-        Time, s, at which the robots that lead at that moment fail; None for no failure.
-    failing_robots : tuple of int
-        The robots that fail at ``leader_fails_at``, by index; empty (the default) for the
-        robots that lead at that moment. A follower in the middle of a chain or a tree fails
-        the same way, and its own followers lose their leader (errata M2).
-    leader_failure : {"stop", "disappear"}
-        What a failed leader does: stop where it is (still an obstacle, still seen) or vanish
-        (no longer seen, not an obstacle, and its followers lose sight of it).
-    crashed_leader : {"stay", "disappear"}
-        What a leader that crashes does: stay where it hit (the default, like every crashed
-        robot) or vanish, as in the paper's Fig. 15 ("the leader fails and disappear").
-    end_on_collision : bool
-        End a run at its first collision (outcome "collision"); False by default, so that a
-        follower can take over from a crashed leader.
-    noise_chunk : int
-        Steps of random draws made at once per run (speed only; results do not depend on it
-        as long as it is the same between the runs compared).
-    faults : tuple of formation.faults.Fault
-        Faults injected in every run (sensor dropout, NaN or stuck readings, actuator
-        saturation, robot failures; see :mod:`formation.faults`); none by default.
-
-    Raises
-    ------
-    ValueError
-        On any value outside its range.
-
-    Examples
-    --------
-    >>> SimConfig().dt, SimConfig().v_max
-    (0.1, 12.0)
-    """
-
-    dt: float = 0.1
-    t_max: float = 300.0
-    v_max: float = 12.0
-    v_min: float = 0.0
-    omega_max: float = 3.0
-    accel_max: float = 24.0
-    alpha_max: float = 15.0
-    actuator_noise: float = 0.0
-    sensor: SensorModel = field(default_factory=SensorModel)
-    robot_radius: float = constants.ROBOT_RADIUS_PX
-    leader_fails_at: float | None = None
-    failing_robots: tuple[int, ...] = ()
-    leader_failure: str = "stop"
-    crashed_leader: str = "stay"
-    end_on_collision: bool = False
-    noise_chunk: int = 64
-    faults: tuple = ()
-
-    def __post_init__(self):
-        for name in ("dt", "t_max", "v_max", "omega_max", "accel_max", "alpha_max",
-                     "robot_radius"):  # fmt: skip
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(f"`{name}` must be finite and positive, got {value!r}")
-        if not (-self.v_max <= self.v_min <= 0):
-            raise ValueError(f"`v_min` must be in [-v_max, 0], got {self.v_min!r}")
-        if not (math.isfinite(self.actuator_noise) and self.actuator_noise >= 0):
-            raise ValueError(
-                f"`actuator_noise` must be finite and non-negative, got {self.actuator_noise!r}"
-            )
-        if not isinstance(self.sensor, SensorModel):
-            raise TypeError(f"`sensor` must be a SensorModel, got {type(self.sensor).__name__}")
-        if self.leader_fails_at is not None and not (
-            math.isfinite(self.leader_fails_at) and self.leader_fails_at >= 0
-        ):
-            raise ValueError(
-                f"`leader_fails_at` must be None or a time >= 0, got {self.leader_fails_at!r}"
-            )
-        if not (isinstance(self.failing_robots, tuple) and all(
-                isinstance(i, int) and not isinstance(i, bool) and i >= 0
-                for i in self.failing_robots)):  # fmt: skip
-            raise ValueError(
-                f"`failing_robots` must be a tuple of robot indices >= 0, got "
-                f"{self.failing_robots!r}"
-            )
-        if self.leader_failure not in ("stop", "disappear"):
-            raise ValueError(
-                f"`leader_failure` must be 'stop' or 'disappear', got {self.leader_failure!r}"
-            )
-        if self.crashed_leader not in ("stay", "disappear"):
-            raise ValueError(
-                f"`crashed_leader` must be 'stay' or 'disappear', got {self.crashed_leader!r}"
-            )
-        if not (isinstance(self.noise_chunk, int) and self.noise_chunk >= 1):
-            raise ValueError(f"`noise_chunk` must be a positive integer, got {self.noise_chunk!r}")
-        faults = tuple(self.faults) if isinstance(self.faults, list | tuple) else None
-        if faults is None or not all(isinstance(f, Fault) for f in faults):
-            raise TypeError(f"`faults` must be a tuple of Fault, got {self.faults!r}")
-        object.__setattr__(self, "faults", faults)
-
-    @property
-    def n_steps_max(self) -> int:
-        """Number of control periods in ``t_max`` (rounded up)."""
-        return math.ceil(self.t_max / self.dt - 1e-9)
-
-
-@dataclass(frozen=True)
-class Formation:
-    """Who follows whom, and where: one entry per robot.
-
-    Parameters
-    ----------
-    leader_index : tuple of int
-        For each robot, the index of the robot it follows, or -1 for the formation's leader.
-        Robot 0 must be the leader (-1); every other robot must follow a robot of lower index.
-    a_d : tuple of float
-        Desired distance from the leader's centre to the follower's offset point, px.
-    phi_d : tuple of float
-        Desired bearing of that point from the leader's heading, rad.
-    b : tuple of float
-        Offset point distance ahead of each robot's centre, px.
-
-    Raises
-    ------
-    ValueError
-        On inconsistent lengths or an invalid leader assignment.
-
-    Examples
-    --------
-    >>> f = Formation.column(2, a_d=60.0, phi_d=np.pi, b=10.0)
-    >>> f.leader_index, f.n_robots
-    ((-1, 0, 1), 3)
-    """
-
-    leader_index: tuple[int, ...]
-    a_d: tuple[float, ...]
-    phi_d: tuple[float, ...]
-    b: tuple[float, ...]
-
-    def __post_init__(self):
-        n = len(self.leader_index)
-        for name in ("a_d", "phi_d", "b"):
-            if len(getattr(self, name)) != n:
-                raise ValueError(
-                    f"`{name}` must have one entry per robot ({n}), got {getattr(self, name)}"
-                )
-        if n < 1 or self.leader_index[0] != -1:
-            raise ValueError(f"`leader_index` must start with -1, got {self.leader_index}")
-        for k, m in enumerate(self.leader_index[1:], start=1):
-            if not (0 <= m < k):
-                raise ValueError(
-                    f"`leader_index` entry {k} must be in [0, {k - 1}], got {self.leader_index}"
-                )
-
-    @property
-    def n_robots(self) -> int:
-        """Number of robots, leader included."""
-        return len(self.leader_index)
-
-    @classmethod
-    def column(cls, n_followers, *, a_d, phi_d, b):
-        """A chain: robot ``k`` follows robot ``k - 1`` at the same ``(a_d, phi_d, b)``.
-
-        Parameters
-        ----------
-        n_followers : int
-            Number of followers, >= 0.
-        a_d, phi_d, b : float
-            As in the class (px, rad, px).
-
-        Returns
-        -------
-        Formation
-            The chain.
-        """
-        if not (isinstance(n_followers, int) and n_followers >= 0):
-            raise ValueError(f"`n_followers` must be a non-negative integer, got {n_followers!r}")
-        n = n_followers + 1
-        return cls(
-            leader_index=tuple(range(-1, n - 1)),
-            a_d=(0.0,) + (float(a_d),) * n_followers,
-            phi_d=(0.0,) + (float(phi_d),) * n_followers,
-            b=(float(b),) * n,
-        )
-
-    @classmethod
-    def from_world(cls, world, n_followers=1):
-        """A column of ``n_followers`` at the world's ``[formation]`` defaults.
-
-        Parameters
-        ----------
-        world : formation.world.World
-            Supplies ``a_d``, ``phi_d`` and ``b``.
-        n_followers : int
-            Number of followers, >= 0.
-
-        Returns
-        -------
-        Formation
-            The chain behind the leader.
-
-        Examples
-        --------
-        >>> from formation.world import load_world
-        >>> Formation.from_world(load_world("open")).start_poses([100, 300, 0]).round(6).tolist()
-        [[100.0, 300.0, 0.0], [30.0, 300.0, 0.0]]
-        """
-        d = world.formation
-        return cls.column(n_followers, a_d=d.a_d, phi_d=d.phi_d, b=d.b)
-
-    def start_poses(self, leader_pose):
-        """Place every robot at its desired spot behind its leader, all with one heading.
-
-        Parameters
-        ----------
-        leader_pose : (3,) array_like
-            The formation leader's start pose.
-
-        Returns
-        -------
-        ndarray, shape (N, 3)
-            Start poses (see :func:`formation.world.offset_point_start`).
-        """
-        poses = [np.asarray(leader_pose, dtype=float)]
-        for k in range(1, self.n_robots):
-            m = self.leader_index[k]
-            poses.append(
-                offset_point_start(poses[m], a=self.a_d[k], phi=self.phi_d[k], b=self.b[k])
-            )
-        return np.stack(poses)
-
-
-@dataclass(frozen=True)
-class Observation:
-    """What the controllers see at one control step; every array has the runs first.
-
-    Every array is read-only: a controller cannot change the simulator's state through it.
-
-    Attributes
-    ----------
-    t : (R,) ndarray
-        Time, s.
-    dt : float
-        Control period, s.
-    pose : (R, N, 3) ndarray
-        Each robot's own pose (odometry; exact in this simulator), px, px, rad.
-    velocity : (R, N, 2) ndarray
-        Each robot's current ``(v, omega)``, px/s and rad/s (what it applied last step).
-    ranges : (R, N, 3) ndarray
-        Range readings (left, front, right) from the rim, px, in ``[0, max_range]``.
-    valid : (R, N, 3) ndarray of bool
-        False for a dropped reading, whose value in ``ranges`` is then ``max_range`` (never NaN).
-    target : (R, 2) ndarray
-        The target's centre, px.
-    target_radius : (R,) ndarray
-        The target's radius, px.
-    role : (R, N) ndarray of int
-        :class:`Role` values: 0 leader, 1 follower.
-    leader_index : (R, N) ndarray of int
-        The robot each robot follows, -1 for none.
-    leader_pose : (R, N, 3) ndarray
-        Pose of each robot's assigned leader (what a follower receives); zeros when it has
-        none or the leader is not visible.
-    leader_velocity : (R, N, 2) ndarray
-        ``(v, omega)`` of that leader; zeros likewise.
-    leader_visible : (R, N) ndarray of bool
-        False when a robot has no leader or its leader has disappeared.
-    a_d, phi_d, b : (R, N) ndarray
-        Formation targets: desired distance (px) and bearing (rad) of each follower's offset
-        point from its leader, and the offset point's distance ahead of the centre (px).
-    alive : (R, N) ndarray of bool
-        Robots that can move: present, not crashed, not stopped by a failure.
-    crashed : (R, N) ndarray of bool
-        Robots that have collided (they stay where they hit).
-    present : (R, N) ndarray of bool
-        Robots that exist (False after a "disappear" failure).
-    """
-
-    t: np.ndarray
-    dt: float
-    pose: np.ndarray
-    velocity: np.ndarray
-    ranges: np.ndarray
-    valid: np.ndarray
-    target: np.ndarray
-    target_radius: np.ndarray
-    role: np.ndarray
-    leader_index: np.ndarray
-    leader_pose: np.ndarray
-    leader_velocity: np.ndarray
-    leader_visible: np.ndarray
-    a_d: np.ndarray
-    phi_d: np.ndarray
-    b: np.ndarray
-    alive: np.ndarray
-    crashed: np.ndarray
-    present: np.ndarray
-
-    def __post_init__(self):
-        for name, value in vars(self).items():
-            if isinstance(value, np.ndarray):
-                view = value.view()
-                view.flags.writeable = False
-                object.__setattr__(self, name, view)
-
-    @property
-    def n_runs(self) -> int:
-        """Number of runs in this observation (live runs only)."""
-        return self.pose.shape[0]
-
-
-class ConstantController:
-    """A trivial controller: every robot gets the same constant ``(v, omega)``.
-
-    Parameters
-    ----------
-    v : float
-        Velocity, px/s.
-    omega : float
-        Turn rate, rad/s.
-
-    Examples
-    --------
-    >>> c = ConstantController(9.0, 0.0)
-    >>> c.init_state(2, 2)
-    {}
-    """
-
-    def __init__(self, v=0.0, omega=0.0):
-        self.v = float(v)
-        self.omega = float(omega)
-
-    def init_state(self, n_runs, n_robots):
-        """Return the (empty) per-run state."""
-        return {}
-
-    def __call__(self, obs: Observation, state):
-        """Return ``(v, omega, state)`` with ``v`` and ``omega`` of shape (R, N)."""
-        shape = obs.role.shape
-        return np.full(shape, self.v), np.full(shape, self.omega), state
-
-
-class GoToTarget:
-    """A simple demonstration controller: turn towards the target and drive (no avoidance).
-
-    Parameters
-    ----------
-    v : float
-        Cruise velocity, px/s, scaled by ``max(cos(heading error), 0)``.
-    gain : float
-        Turn rate per radian of heading error, 1/s.
-
-    Examples
-    --------
-    >>> GoToTarget().init_state(3, 2)
-    {}
-    """
-
-    def __init__(self, v=9.0, gain=2.0):
-        self.v = float(v)
-        self.gain = float(gain)
-
-    def init_state(self, n_runs, n_robots):
-        """Return the (empty) per-run state."""
-        return {}
-
-    def __call__(self, obs: Observation, state):
-        """Return ``(v, omega, state)`` steering each robot at ``obs.target``."""
-        d = obs.target[:, None, :] - obs.pose[..., :2]
-        err = wrap_angle(numerics.arctan2(d[..., 1], d[..., 0]) - obs.pose[..., 2])
-        return self.v * np.maximum(numerics.cos(err), 0.0), self.gain * err, state
-
-
-# --------------------------------------------------------------------------------------------
-# The result
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=False)
-class SimResult:
-    """Everything a batched simulation produced.
-
-    Attributes
-    ----------
-    config : SimConfig
-        The settings.
-    seeds : (R,) ndarray of int
-        One seed per run.
-    world_names : tuple of str
-        Each run's world.
-    dt : float
-        Control period, s.
-    steps : (R,) ndarray of int
-        Control steps each run took before it ended.
-    poses : (T + 1, R, N, 3) ndarray
-        Poses at ``t = k dt``; after a run ends its last pose repeats. Empty when
-        ``record=False``.
-    velocity : (T + 1, R, N, 2) ndarray
-        ``(v, omega)`` applied over the step that ended at ``t`` (0 at ``t = 0``).
-    commands : (T, R, N, 2) ndarray
-        The controllers' commands at ``t`` (non-finite ones replaced by 0), before the limits.
-    ranges, valid : (T + 1, R, N, 3) ndarray
-        Readings the robots had at ``t`` (what their controllers saw), and the dropout mask.
-    roles, leader_index : (T + 1, R, N) ndarray of int
-        Roles and assignments at ``t``.
-    crashed, present : (T + 1, R, N) ndarray of bool
-        Crash and presence flags at ``t``.
-    events : pandas.DataFrame
-        One row per event: run, t, robot (-1 for run-level events), kind (``"crash"``,
-        ``"robot-collision"``, ``"leader-failure"``, ``"role-change"``, ``"arrived"``,
-        ``"timeout"``, ``"stalled"``, ``"collision-end"``, ``"fault"``), detail.
-    """
-
-    config: SimConfig
-    seeds: np.ndarray
-    world_names: tuple
-    dt: float
-    steps: np.ndarray
-    poses: np.ndarray
-    velocity: np.ndarray
-    commands: np.ndarray
-    ranges: np.ndarray
-    valid: np.ndarray
-    roles: np.ndarray
-    leader_index: np.ndarray
-    crashed: np.ndarray
-    present: np.ndarray
-    events: pd.DataFrame
-    _summary: dict = field(repr=False)
-
-    def records(self) -> pd.DataFrame:
-        """Return the tidy per-sample table: one row per run, sample and robot.
-
-        Returns
-        -------
-        pandas.DataFrame
-            Columns ``run, step, t, robot, role, x, y, theta, v, omega, range_left,
-            range_front, range_right, valid_left, valid_front, valid_right, leader_index,
-            crashed, present``. Each run's rows stop at its last sample (``step <= steps``).
-            ``v, omega`` are what the robot applied over the step ending at ``t``; the ranges
-            are what it read at ``t``.
-
-        Raises
-        ------
-        ValueError
-            If the simulation ran with ``record=False``.
-        """
-        if self.poses.size == 0:
-            raise ValueError("`record` was False: this result holds no trajectories")
-        t1, r, n = self.poses.shape[:3]
-        step = np.arange(t1)[:, None, None]
-        keep = np.broadcast_to(step <= self.steps[None, :, None], (t1, r, n))
-        order = np.argsort(
-            np.broadcast_to(np.arange(r)[None, :, None], (t1, r, n))[keep], kind="stable"
-        )
-
-        def col(a):
-            return np.broadcast_to(a, (t1, r, n))[keep][order]
-
-        data = {
-            "run": col(np.arange(r)[None, :, None]),
-            "step": col(step),
-            "t": col(step * self.dt),
-            "robot": col(np.arange(n)[None, None, :]),
-            "role": col(self.roles),
-            "x": col(self.poses[..., 0]),
-            "y": col(self.poses[..., 1]),
-            "theta": col(self.poses[..., 2]),
-            "v": col(self.velocity[..., 0]),
-            "omega": col(self.velocity[..., 1]),
-        }
-        for i, name in enumerate(SENSOR_NAMES[: self.ranges.shape[-1]]):
-            data[f"range_{name}"] = col(self.ranges[..., i])
-        for i, name in enumerate(SENSOR_NAMES[: self.ranges.shape[-1]]):
-            data[f"valid_{name}"] = col(self.valid[..., i])
-        data["leader_index"] = col(self.leader_index)
-        data["crashed"] = col(self.crashed)
-        data["present"] = col(self.present)
-        df = pd.DataFrame(data)
-        df["role"] = pd.Categorical.from_codes(df["role"], ["leader", "follower"])
-        return df
-
-    def summary(self) -> pd.DataFrame:
-        """Return one row per run.
-
-        Returns
-        -------
-        pandas.DataFrame
-            Columns:
-
-            - ``run``, ``seed``, ``world``;
-            - ``outcome``: ``"arrived"``, ``"timeout"``, ``"stalled"`` (no robot could move)
-              or ``"collision"`` (only with ``end_on_collision``);
-            - ``arrived`` (bool): the current leader's centre came within the target radius;
-              collisions allowed (a robot may have crashed and a follower taken over);
-            - ``arrived_clean`` (bool): arrived, and no robot collided with anything during
-              the run;
-            - ``time_to_target_s``: time of success, NaN when the run did not succeed;
-            - ``steps`` and ``t_end_s``: control steps taken and the time the run ended;
-            - ``collisions``: robots that crashed (world or robot contact), and
-              ``robot_collisions``: those that crashed into another robot;
-            - ``min_clearance_px``: smallest gap between a present robot's rim and the world
-              over the run (exact below 20 px, within 1.5 px above: see Notes of
-              :func:`simulate`), 0 at a contact;
-            - ``min_robot_gap_px``: smallest rim-to-rim gap between present robots, NaN with
-              one robot;
-            - ``formation_rmse_px``: root mean square over samples and followers of the
-              distance between a follower's offset point and its desired point
-              ``(a_d, phi_d)`` from its leader, over samples where both are present; NaN
-              without followers;
-            - ``path_length_px``: length of the path of the robot that leads at the end;
-            - ``leader_failed`` (bool): a scheduled failure happened or a leader crashed;
-            - ``takeover_time_s``: first time a robot that started as a follower became a
-              leader, NaN if none did;
-            - ``nonfinite_commands``: commands (v or omega entries) that were NaN or infinite
-              and were replaced by 0;
-            - ``faults_injected``: faults of ``SimConfig.faults`` that began during the run
-              (each onset is also a ``"fault"`` event);
-            - ``nonfinite_readings``: readings that came out of a sensor as NaN or infinite
-              and were marked invalid at the maximum range (only with injected faults);
-            - ``max_abs_omega_rad_s``: the largest applied turn rate of any robot, rad/s;
-            - ``omega_total_variation_rad_s``: the total variation of the applied turn rate,
-              :math:`\\sum_k |\\omega_{k+1} - \\omega_k|`, per robot (summed over robots and
-              divided by their number), rad/s;
-            - ``omega_rate_rms_rad_s2``: the root mean square of
-              :math:`(\\omega_{k+1} - \\omega_k) / dt` over every step of every moving robot,
-              rad/s^2 (smoothness: lower is smoother).
-        """
-        return pd.DataFrame(self._summary)
-
-
-# --------------------------------------------------------------------------------------------
-# Geometry helpers for the loop
-# --------------------------------------------------------------------------------------------
-
-
-def _distance(g: _Geometry, px, py, cols=None):
-    """Unsigned distance (m, R) from points inside the area to the nearest geometry.
-
-    Points of shape (1, M) with the geometry's primitives (P, 1, W), W 1 or M (the
-    simulator's calls), go to the compiled :func:`formation._sense_kernel.distance`, bit for
-    bit :func:`_distance_numpy`; any other shape to :func:`_distance_numpy`. With ``cols``
-    (M,), point ``j`` is measured in the geometry's world ``cols[j]`` (as
-    ``_distance(g.take(cols), px, py)``, without copying the geometry).
-    """
-    px, py = np.asarray(px, dtype=float), np.asarray(py, dtype=float)
-    points = px.ndim == 2 and px.shape[0] == 1 and g.ax.ndim == 3 and g.ax.shape[1] == 1
-    if cols is None:
-        if not (points and g.xmin.shape[-1] in (1, px.shape[1])):
-            return _distance_numpy(g, px, py)
-        cols = np.arange(px.shape[1])  # point j in world j (ignored for one shared world)
-    else:
-        cols = np.ascontiguousarray(cols, dtype=np.int64)
-        if not (points and cols.shape == px.shape[1:]):
-            return _distance_numpy(g.take(cols), px, py)
-    from formation._sense_kernel import distance  # numba: imported on first use only
-
-    out = np.empty(px.shape[1])
-    distance(np.ascontiguousarray(px[0]), np.ascontiguousarray(py[0]), cols, *g.planar, out)
-    return out[None]
-
-
-def _distance_numpy(g: _Geometry, px, py):
-    """:func:`_distance` in numpy: the reference the compiled kernel is tested against."""
-    d = np.minimum(np.minimum(px - g.xmin, g.xmax - px), np.minimum(py - g.ymin, g.ymax - py))
-    if g.cx.shape[0]:
-        dc = np.abs(numerics.hypot(g.cx - px, g.cy - py) - g.cr).min(axis=0)
-        d = np.minimum(d, dc)
-    if g.ax.shape[0]:
-        rx, ry = px - g.ax, py - g.ay
-        ee = g.ex * g.ex + g.ey * g.ey
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s = np.clip((rx * g.ex + ry * g.ey) / ee, 0.0, 1.0)
-        s[~np.isfinite(s)] = 0.0
-        d = np.minimum(d, numerics.hypot(rx - s * g.ex, ry - s * g.ey).min(axis=0))
-    return d
-
-
-class _Table:
-    """Exact distances to the geometry on a grid of nodes, one grid per distinct world.
-
-    The distance to the geometry is 1-Lipschitz, so its value at the node nearest a point
-    (at most ``h / sqrt(2)`` away) is within ``h / sqrt(2)`` of the point's own: the table
-    gives lower and upper bounds anywhere in the area.
-    """
-
-    def __init__(self, worlds):
-        h = _TABLE_STEP_PX
-        w0 = worlds[0]
-        self.nx = math.ceil(w0.width / h) + 1
-        self.ny = math.ceil(w0.height / h) + 1
-        gx, gy = np.meshgrid(np.arange(self.nx) * h, np.arange(self.ny) * h)
-        gx = np.minimum(gx, w0.width).reshape(1, -1)
-        gy = np.minimum(gy, w0.height).reshape(1, -1)
-
-        def table(w):  # a world's own: kept on the (immutable) World, set up once per world
-            g = _compile([w])
-            parts = [
-                _distance(g, gx[:, i : i + 4096], gy[:, i : i + 4096])
-                for i in range(0, gx.shape[1], 4096)
-            ]
-            values = np.concatenate(parts, axis=1).reshape(self.ny, self.nx)
-            values.setflags(write=False)
-            return values
-
-        key = ("sim-distance-table", h, float(w0.width), float(w0.height))
-        self.values = np.stack([w.derived(key, table) for w in worlds]).reshape(-1)
-        self.error = h / math.sqrt(2.0)
-
-    def lookup(self, tables, x, y):
-        """Distance at the node nearest each point (x, y) of shape (L, N); ``tables`` (L,)
-        picks the world of each row (None: there is one world)."""
-        inv = 1.0 / _TABLE_STEP_PX
-        ix, iy = np.rint(x * inv), np.rint(y * inv)
-        # clip to the grid, in place (np.clip's Python wrapper costs more than the work)
-        np.minimum(np.maximum(ix, 0, out=ix), self.nx - 1, out=ix)
-        np.minimum(np.maximum(iy, 0, out=iy), self.ny - 1, out=iy)
-        iy *= self.nx
-        iy += ix  # exact: node indices stay far below 2**53
-        base = iy.astype(np.intp)
-        if tables is not None:
-            base += (tables * (self.ny * self.nx))[:, None]
-        return np.take(self.values, base)
-
-
-def set_up_worlds(worlds) -> None:
-    """Compute each world's simulation set-up now and keep it on the world.
-
-    :func:`simulate` builds a table of distances for every distinct world it meets (0.3 s for
-    the oval world's 196 segments) and keeps it on the (immutable) World
-    (:meth:`formation.world.World.derived`), so later batches reuse it. Worlds sent to other
-    processes carry what they hold when pickled: calling this first makes a pool's workers
-    reuse one set-up instead of each building its own.
-
-    Parameters
-    ----------
-    worlds : sequence of World
-        Worlds of the same size.
-
-    Examples
-    --------
-    >>> from formation.world import load_world
-    >>> w = load_world("open")
-    >>> set_up_worlds([w])
-    >>> len(w.__dict__["_derived"])
-    1
-    """
-    worlds = list(worlds)
-    if worlds:
-        _Table(worlds)
-
-
-def _pair_toi(xi, yi, mxi, myi, xj, yj, mxj, myj, radius):
-    """Earliest fraction in [0, 1] at which discs i and j touch; inf for none.
-
-    Disc ``i`` moves from ``(xi, yi)`` by ``(mxi, myi)`` over the step, disc ``j`` likewise;
-    with relative position ``dp`` and motion ``dm``, contact solves ``|dp + tau dm| = 2 r``,
-    ``tau = (-b - sqrt(b^2 - a c)) / a`` with ``a = |dm|^2``, ``b = dp . dm`` and
-    ``c = |dp|^2 - 4 r^2``. Only approaching pairs (``b < 0``) count; a pair already touching
-    (``c <= 0``) and approaching touches at 0.
-    """
-    dpx, dpy, dmx, dmy = xj - xi, yj - yi, mxj - mxi, myj - myi
-    a = dmx * dmx + dmy * dmy
-    b = dpx * dmx + dpy * dmy
-    c = dpx * dpx + dpy * dpy - (2.0 * radius) * (2.0 * radius)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        tau = (-b - np.sqrt(b * b - a * c)) / a
-    tau[c <= 0] = 0.0
-    tau[~((tau >= 0) & (tau <= 1) & (b < 0))] = np.inf
-    return tau
-
-
-# --------------------------------------------------------------------------------------------
-# The loop
-# --------------------------------------------------------------------------------------------
 
 
 def _as_worlds(world_or_worlds, n_runs):
@@ -934,7 +213,8 @@ def simulate(
     *Sensing* searches segments and circles in float32 (coordinates relative to the area's
     centre), the boundary in float64: readings are within about 1e-4 px of the exact caster
     :func:`formation.world.ray_cast`, more only for rays grazing geometry (see
-    ``formation.world._cast``). The table costs from 1 ms (the open world) to 0.2 s (the
+    :func:`formation.world.geometry.cast_rays`). The table costs from 1 ms (the open world) to 0.2
+    s (the
     oval world's 196 segments) per distinct world, once.
 
     *Randomness.* Run ``r`` spawns three generators from ``SeedSequence(seeds[r])``: sensor
@@ -945,6 +225,7 @@ def simulate(
 
     Examples
     --------
+    >>> from formation.sim import ConstantController
     >>> from formation.world import load_world
     >>> res = simulate(load_world("open"), leader=ConstantController(9.0, 0.0),
     ...                follower=ConstantController(9.0, 0.0), seeds=[1, 2],
@@ -1016,11 +297,11 @@ class _Simulation:
         # One column per run (or one shared world), fixed for the whole batch: exact passes
         # take the columns of their runs (self.run), and only the sensing kernel's float32
         # arrays follow the live runs as finished ones are dropped.
-        self.geom = _compile(distinct if self.shared else worlds)
-        self.geom_grown = _compile(distinct if self.shared else worlds,
+        self.geom = compile_geometry(distinct if self.shared else worlds)
+        self.geom_grown = compile_geometry(distinct if self.shared else worlds,
                                    inflate=config.robot_radius)  # fmt: skip
         self.sense_geom = self.geom.kernel
-        self.table = _Table(distinct)
+        self.table = DistanceTable(distinct)
         self.tix = index
         self.target = np.array([w.target for w in worlds])
         self.target_r = np.array([w.target_radius for w in worlds])
@@ -1093,7 +374,7 @@ class _Simulation:
         self.events = []
         self.failure_done = False
         self.full = {}  # full-batch arrays for the records, updated by scatter
-        self.tracks = {key: [] for key in _TRACKS}
+        self.tracks = {key: [] for key in TRACK_NAMES}
 
     # -- set-up checks ----------------------------------------------------------------------
     def _check_start(self, pose):
@@ -1127,7 +408,7 @@ class _Simulation:
 
     def _cast_subset(self, geom, li, px, py, dx, dy):
         """Exact casts of single rays, one per (live run ``li``, ray)."""
-        return _cast(geom.take(self.run[li]), px[None], py[None], dx[None], dy[None])[0]
+        return cast_rays(geom.take(self.run[li]), px[None], py[None], dx[None], dy[None])[0]
 
     def _leader_gather(self):
         """Flat indices of each robot's assigned leader (into (L * N) arrays), for poses
@@ -1160,7 +441,7 @@ class _Simulation:
         else:
             geom = self.sense_geom.take(sel)
             pose, present, cs = self.pose[sel], self.present[sel], None
-        true = _ranges(geom, pose[..., :2], pose[..., 2], present, sensor=cfg.sensor,
+        true = cast_ranges(geom, pose[..., :2], pose[..., 2], present, sensor=cfg.sensor,
                        radius=cfg.robot_radius, cos_sin=cs)  # fmt: skip
         if self.sensor_noisy:
             j = k % cfg.noise_chunk
@@ -1244,7 +525,7 @@ class _Simulation:
     def _move(self, v, omega, t):
         cfg, rad, n = self.cfg, self.cfg.robot_radius, self.N
         p0 = self.pose
-        new = _unicycle_step(p0, v, omega, cfg.dt)  # checked inputs: no validation
+        new = unicycle_step_unchecked(p0, v, omega, cfg.dt)  # checked inputs: no validation
         mx, my = new[..., 0] - p0[..., 0], new[..., 1] - p0[..., 1]
         length = numerics.hypot(mx, my)
 
@@ -1267,7 +548,7 @@ class _Simulation:
             tau = tau_w.copy()
             for j in range(1, n):
                 o = (np.arange(n) + j) % n
-                t_p = _pair_toi(x0, y0, mx, my, x0[:, o], y0[:, o], mx[:, o], my[:, o], rad)
+                t_p = disc_pair_toi(x0, y0, mx, my, x0[:, o], y0[:, o], mx[:, o], my[:, o], rad)
                 hit = present & present[:, o] & (t_p < np.minimum(tau_w, tau_w[:, o]))
                 tau = np.where(hit, np.minimum(tau, t_p), tau)
             for _ in range(n if (tau < 1.0).any() else 0):
@@ -1282,7 +563,7 @@ class _Simulation:
                 sooner = np.zeros(tau.shape, dtype=bool)
                 for j in range(1, n):
                     o = (np.arange(n) + j) % n
-                    t_s = _pair_toi(
+                    t_s = disc_pair_toi(
                         sx, sy, smx, smy, sx[:, o], sy[:, o], smx[:, o], smy[:, o], rad
                     )
                     t_s[~(present & present[:, o] & stopping[:, o])] = np.inf
@@ -1344,7 +625,7 @@ class _Simulation:
             d[~moved] = np.inf
         if near.any():
             li, ri = np.nonzero(near)
-            d[li, ri] = _distance(self.geom, x[li, ri][None], y[li, ri][None],
+            d[li, ri] = distance_to_geometry(self.geom, x[li, ri][None], y[li, ri][None],
                                   cols=self.run[li])[0]  # fmt: skip
         d[~present] = np.inf
         gap = _reduce_robots(np.minimum, np.maximum(d - rad, 0.0))
@@ -1626,7 +907,7 @@ class _Simulation:
             arrays["roles"] = arrays["roles"].astype(np.int8)
             arrays["leader_index"] = arrays["leader_index"].astype(np.int8)
         else:
-            arrays = {key: np.zeros((0, r, n)) for key in _TRACKS}
+            arrays = {key: np.zeros((0, r, n)) for key in TRACK_NAMES}
         roles, present, path = final("roles"), final("present"), final("path")
         final_leader = np.argmax((roles == Role.LEADER) & present, axis=1)
         ferr_n, ferr_sum, min_gap = final("ferr_n"), final("ferr_sum"), final("min_gap")
@@ -1665,7 +946,3 @@ class _Simulation:
             config=cfg, seeds=np.array(self.seeds), world_names=tuple(w.name for w in self.worlds),
             dt=cfg.dt, steps=o["steps"].copy(), events=events, _summary=summary, **arrays,
         )  # fmt: skip
-
-
-_TRACKS = ("poses", "velocity", "commands", "ranges", "valid", "roles", "leader_index",
-           "crashed", "present")  # fmt: skip

@@ -1,4 +1,4 @@
-"""Tests of formation.experiments: mixed-world scenarios, batches across worlds, per-robot
+"""Tests of formation.studies.scenario: mixed-world scenarios, batches across worlds, per-robot
 tables, the paper's claims."""
 
 from dataclasses import replace
@@ -10,9 +10,11 @@ import pytest
 from numpy.testing import assert_allclose
 from pandas.testing import assert_frame_equal
 
-from formation.experiments import (
+from formation.plotting import plot_run
+from formation.sim import ConstantController, Formation, SimConfig, simulate
+from formation.studies.scenario import (
     ROLE_COLUMNS,
-    Scenario,
+    ScenarioResult,
     outcome_agreement,
     outcome_rates,
     paper_claims,
@@ -22,8 +24,6 @@ from formation.experiments import (
     run_scenario,
     run_table,
 )
-from formation.plotting import plot_run
-from formation.sim import ConstantController, Formation, SimConfig, simulate
 from formation.world import jitter_world, load_world, parse_world
 
 SHORT = SimConfig(t_max=15.0)
@@ -87,7 +87,8 @@ def test_paper_claims_are_the_papers_numbers():
 @pytest.mark.parametrize("shape", ["line", "v", "wedge"])
 def test_run_scenario_shape_builds_the_formation_at_the_column_spacing(shape):
     # The shape's spots are 70 px apart (the world's a_d + b), as the column's are.
-    from formation.shapes import field_world, formation_shape
+    from formation.sim import formation_shape
+    from formation.world import field_world
 
     w = field_world("field-open")
     sc = run_scenario(w, leader="it2", follower="it2", shape=shape, n_followers=4,
@@ -98,7 +99,7 @@ def test_run_scenario_shape_builds_the_formation_at_the_column_spacing(shape):
 
 
 def test_run_scenario_column_is_the_world_column():
-    from formation.shapes import field_world
+    from formation.world import field_world
 
     w = field_world("field-open")
     sc = run_scenario(w, leader="it2", follower="it2", n_followers=3,
@@ -304,7 +305,9 @@ def test_run_events_names_robots_by_their_starting_role():
     drive = ConstantController(10.0, 0.0)
     res = simulate(world, leader=drive, follower=drive, seeds=[0],
                    config=SimConfig(t_max=40.0, accel_max=1e6))  # fmt: skip
-    sc = Scenario(world=world, leader="const", follower="const", controllers=None, result=res)
+    sc = ScenarioResult(
+        world=world, leader="const", follower="const", controllers=None, result=res
+    )
     got = run_events(sc)
     assert got[["robot", "kind"]].values.tolist() == [
         ["leader", "crash"], ["follower", "robot-collision"], ["-", "stalled"]

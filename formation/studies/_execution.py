@@ -1,0 +1,259 @@
+"""How studies run: one process pool, one task loop with a progress bar, one atomic writer.
+
+Every study of :mod:`formation.studies` runs its batches through :func:`run_tasks` (on any
+:class:`concurrent.futures.Executor`: :func:`process_pool`, :class:`InProcessExecutor`, or a
+Dask cluster's ``distributed.Client(...).get_executor()``) and writes its files with
+:func:`write_atomically`, so that a file that exists is complete.
+"""
+
+import concurrent.futures as cf
+import contextlib
+import ctypes
+import multiprocessing
+import os
+import queue
+import secrets
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+__all__ = ["InProcessExecutor", "process_pool", "run_tasks", "write_atomically"]
+
+
+class InProcessExecutor(cf.Executor):
+    """An executor that runs each call at once, in the calling process and thread.
+
+    For small studies, debugging and as the reference the parallel executors are checked
+    against.
+
+    Examples
+    --------
+    >>> InProcessExecutor().submit(sum, [1, 2]).result()
+    3
+    """
+
+    def submit(self, fn, /, *args, **kwargs):
+        """Run ``fn(*args, **kwargs)`` now and return a finished future holding the outcome."""
+        future = cf.Future()
+        try:
+            future.set_result(fn(*args, **kwargs))
+        except Exception as err:  # the future carries it, as a pool's future would
+            future.set_exception(err)
+        return future
+
+
+def _worker_start(parent):
+    """Set up a pool worker: Ctrl-C is the parent's to handle, and the worker dies with it.
+
+    On Linux the kernel sends SIGTERM to the worker when its parent exits, however it exits
+    (``kill -9`` included); elsewhere a daemon thread polls the parent's id.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
+def process_pool(workers=None) -> cf.ProcessPoolExecutor:
+    """Return the studies' process pool: one process per core, started with ``spawn``.
+
+    Parameters
+    ----------
+    workers : int, optional
+        Processes; ``os.cpu_count()`` by default.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+        Use it as a context manager. Its workers ignore Ctrl-C (the caller stops the study
+        and cancels what has not started) and exit when the caller's process dies.
+
+    Raises
+    ------
+    ValueError
+        If ``workers`` is not a positive integer.
+
+    Notes
+    -----
+    ``spawn`` is safe from a Jupyter kernel or a threaded program. The simulated paths use no
+    BLAS (:mod:`formation.numerics`); BLAS's own threads would only contend with the workers
+    for the same cores, so the workers start with ``OPENBLAS_NUM_THREADS``,
+    ``OMP_NUM_THREADS`` and ``MKL_NUM_THREADS`` at 1 (set in this process's environment
+    unless already set: it changes nothing here, whose BLAS has started).
+    """
+    workers = os.cpu_count() or 1 if workers is None else workers
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        raise ValueError(f"`workers` must be a positive integer, got {workers!r}")
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
+    return cf.ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                  initializer=_worker_start, initargs=(os.getpid(),))  # fmt: skip
+
+
+class _NoBar:
+    def update(self, n):
+        pass
+
+    def close(self):
+        pass
+
+
+def _bar(total, initial, desc, progress):
+    if not progress:
+        return _NoBar()
+    from tqdm import tqdm  # a display, imported only when one is shown
+
+    return tqdm(total=total, initial=initial, unit="run", file=sys.stderr, dynamic_ncols=True,
+                desc=desc)  # fmt: skip
+
+
+def run_tasks(fn, tasks, *, executor=None, sizes, cost=None, on_done=None, note=None,
+              progress=False, desc="runs", already=0):  # fmt: skip
+    """Run ``fn(task)`` for every task on an executor; return the results in the tasks' order.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (a process pool pickles it).
+    tasks : sequence
+        Its arguments, one per call.
+    executor : concurrent.futures.Executor, optional
+        Where the calls go; in this process, one after the other, when omitted.
+    sizes : sequence of int
+        The runs each task holds (what the progress bar counts).
+    cost : sequence of float, optional
+        A guess of each task's cost: the costliest are submitted first, so that no worker is
+        left with a long task at the end. Submission order by default.
+    on_done : callable, optional
+        ``on_done(index, result)``, called in this process as each task finishes (to save it
+        at once); an exception it raises stops the study like a failed task.
+    note : callable, optional
+        ``note(index)``: a line added (``add_note``) to the exception of a failed task, to say
+        which task it was; added here, so it is there however the task failed.
+    progress : bool
+        Show a progress bar (tqdm) on stderr, counting runs.
+    desc : str
+        The bar's label.
+    already : int
+        Runs finished before (a resumed study): the bar starts there.
+
+    Returns
+    -------
+    list
+        ``fn(task)`` for every task, in the order of ``tasks``.
+
+    Raises
+    ------
+    BaseException
+        The first failure of a task or of ``on_done``, or a KeyboardInterrupt: the tasks not
+        started are cancelled, those that finished meanwhile are passed to ``on_done``, and
+        the exception propagates.
+
+    Examples
+    --------
+    >>> run_tasks(abs, [-1, 2, -3], sizes=[1, 1, 1])
+    [1, 2, 3]
+    """
+    tasks, sizes = list(tasks), list(sizes)
+    bar = _bar(already + sum(sizes), already, desc, progress)
+    results, handled = [None] * len(tasks), set()
+
+    def outcome(k, call):
+        try:
+            return call()
+        except Exception as err:
+            if note is not None:
+                err.add_note(note(k))
+            raise
+
+    def done(k, result):
+        results[k] = result
+        handled.add(k)
+        if on_done is not None:
+            on_done(k, result)
+        bar.update(sizes[k])
+
+    try:
+        if executor is None:
+            for k, task in enumerate(tasks):
+                done(k, outcome(k, lambda task=task: fn(task)))
+            return results
+        order = range(len(tasks)) if cost is None else sorted(range(len(tasks)),
+                                                              key=lambda k: -cost[k])  # fmt: skip
+        futures, finished = {}, queue.SimpleQueue()
+        try:
+            for k in order:  # handle what is finished as we go (all of it, in process)
+                future = executor.submit(fn, tasks[k])
+                futures[future] = k
+                future.add_done_callback(finished.put)
+                while not finished.empty():
+                    f = finished.get()
+                    done(futures[f], outcome(futures[f], f.result))
+            while len(handled) < len(futures):
+                with contextlib.suppress(queue.Empty):
+                    f = finished.get(timeout=0.2)
+                    done(futures[f], outcome(futures[f], f.result))
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            for future, k in futures.items():  # keep what finished meanwhile
+                if k not in handled and future.done() and not future.cancelled():
+                    if future.exception() is None and on_done is not None:
+                        with contextlib.suppress(Exception):
+                            on_done(k, future.result())
+            raise
+        return results
+    finally:
+        bar.close()
+
+
+def write_atomically(path, data, *, mode=0o644):
+    """Write a file to a temporary name in the same folder, then rename it into place.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+    data : str or bytes
+        Its content (text is written as is, no newline translation).
+    mode : int
+        The file's permissions (``0o644`` by default: readable by all, as the other files a
+        study writes; ``tempfile.mkstemp``'s would be private).
+
+    Notes
+    -----
+    The temporary name is unique (process id and a random part) and removed on any failure
+    (a full disk, an interruption): the previous file, if any, stays as it was, and a file
+    that exists under ``path`` is complete.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     write_atomically(Path(d) / "a.txt", "hello")
+    ...     (Path(d) / "a.txt").read_text()
+    'hello'
+    """
+    path = Path(path)
+    tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    binary = isinstance(data, bytes | bytearray)
+    try:
+        with tmp.open("xb" if binary else "x", **({} if binary else {"newline": ""})) as handle:
+            handle.write(data)
+        os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise

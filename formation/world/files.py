@@ -1,0 +1,486 @@
+"""The world file format: reading and checking TOML worlds, the named worlds of the book.
+
+A world file (``data/environments/NAME.toml``) gives the area (``size_px``, ``px_per_cm``),
+``[start]``, ``[target]``, an optional ``[formation]`` and arrays of ``walls``, ``circles``,
+``rectangles``, ``polygons`` and ``ellipses``. :func:`parse_world` checks every field and
+refuses a start in geometry, a target inside an obstacle and a target no robot can reach,
+naming the file and the field (:class:`WorldChecker`).
+
+References
+----------
+.. [1] B. Tutuko, S. Nurmaini, Saparudin, G. F. Fitriana, "Enhancement of Non-Holonomic
+   Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
+"""
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from formation import constants, numerics
+from formation._data import data_path
+from formation.kinematics import follower_start_pose
+from formation.world.geometry import disc_clearance, point_in_obstacle
+from formation.world.grid import supercover
+from formation.world.model import FormationDefaults, World
+
+__all__ = ["DEFAULT_ELLIPSE_SEGMENTS", "FIELD_WORLDS", "MAX_SIZE_PX", "WorldChecker",
+           "check_placements", "environments_dir", "field_world", "load_world", "parse_world",
+           "world_names"]  # fmt: skip
+
+#: Segments per ellipse when an ellipse obstacle is turned into a polygon; with 32 sides the
+#: polygon departs from an ellipse of semi-axis 80 px by at most 80 (1 - cos(pi/32)) = 0.39 px.
+DEFAULT_ELLIPSE_SEGMENTS = 32
+
+MAX_SIZE_PX = 5000.0
+
+#: Cells of the grid on which :func:`parse_world` checks that the target can be reached.
+_REACH_CELLS = 500_000
+
+
+def environments_dir() -> Path:
+    """Return the folder holding the paper's environment files (``data/environments``).
+
+    Returns
+    -------
+    pathlib.Path
+        The folder; every ``*.toml`` file in it is a world available by name.
+
+    Examples
+    --------
+    >>> environments_dir().name
+    'environments'
+    """
+    return data_path("environments")
+
+
+def world_names() -> list[str]:
+    """List the names of the worlds in :func:`environments_dir`, sorted.
+
+    Returns
+    -------
+    list of str
+        File stems, e.g. ``"six-obstacles"``.
+
+    Examples
+    --------
+    >>> "six-obstacles" in world_names()
+    True
+    """
+    return sorted(p.stem for p in environments_dir().glob("*.toml"))
+
+
+def load_world(name_or_path) -> World:
+    """Load and validate a world from its name or from a TOML file.
+
+    Parameters
+    ----------
+    name_or_path : str or os.PathLike
+        A name from :func:`world_names` (``"open"``, ``"six-obstacles"``, ...) or a path to a
+        ``.toml`` file of the same format.
+
+    Returns
+    -------
+    World
+        The validated world.
+
+    Raises
+    ------
+    ValueError
+        If the name is unknown, the file is not valid TOML, or a field is missing, of the wrong
+        type, unknown or geometrically impossible; the message names the file and the field.
+
+    Examples
+    --------
+    >>> w = load_world("open")
+    >>> w.size, w.start.tolist()
+    ((500.0, 450.0), [100.0, 300.0, 0.0])
+    """
+    path = Path(name_or_path)
+    if path.suffix != ".toml":
+        candidate = environments_dir() / f"{name_or_path}.toml"
+        if not candidate.exists():
+            raise ValueError(
+                f"`name_or_path` must be a .toml file or one of {world_names()}, "
+                f"got {name_or_path!r}"
+            )
+        path = candidate
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text: {exc.reason} at byte {exc.start}") from exc
+    except OSError as exc:
+        raise ValueError(f"{path}: cannot read the file: {exc.strerror or exc}") from exc
+    return parse_world(data, source=str(path))
+
+
+class WorldChecker:
+    """Check a world document's fields; every failure is a ValueError naming the source and field.
+
+    Parameters
+    ----------
+    source : str
+        What the document is (a file's path), the first words of every message.
+    """
+
+    def __init__(self, source):
+        self.source = source
+
+    def fail(self, fld, rule, value):
+        raise ValueError(f"{self.source}: `{fld}` {rule}, got {value!r}")
+
+    def table(self, data, fld, required, optional=()):
+        if not isinstance(data, dict):
+            self.fail(fld, "must be a table", data)
+        allowed = set(required) | set(optional)
+        for key in data:
+            if key not in allowed:
+                where = f"{fld}.{key}" if fld else key
+                hint = _unit_hint(key, allowed)
+                rule = f"is not a known field (known: {sorted(allowed)})"
+                self.fail(where, hint or rule, data[key])
+        for key in required:
+            if key not in data:
+                where = f"{fld}.{key}" if fld else key
+                raise ValueError(f"{self.source}: `{where}` is missing")
+
+    def number(self, value, fld, *, positive=False, nonnegative=False):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            self.fail(fld, "must be a number", value)
+        value = float(value)
+        if not math.isfinite(value):
+            self.fail(fld, "must be finite", value)
+        if positive and value <= 0:
+            self.fail(fld, "must be positive", value)
+        if nonnegative and value < 0:
+            self.fail(fld, "must be non-negative", value)
+        return value
+
+    def string(self, value, fld):
+        if not isinstance(value, str):
+            self.fail(fld, "must be a string", value)
+        return value
+
+    def point(self, value, fld):
+        if not isinstance(value, list) or len(value) != 2:
+            self.fail(fld, "must be a list of 2 numbers [x, y]", value)
+        return [self.number(v, f"{fld}[{i}]") for i, v in enumerate(value)]
+
+    def points(self, value, fld, min_count):
+        if not isinstance(value, list) or len(value) < min_count:
+            self.fail(fld, f"must be a list of at least {min_count} points [x, y]", value)
+        return np.array([self.point(p, f"{fld}[{i}]") for i, p in enumerate(value)])
+
+    def array_of_tables(self, data, key):
+        items = data.get(key, [])
+        if not isinstance(items, list) or not all(isinstance(i, dict) for i in items):
+            self.fail(key, "must be an array of tables ([[...]])", items)
+        return items
+
+
+#: Unit suffixes of environment-file fields; a field given in another unit is named as such.
+_UNIT_SUFFIXES = ("_px", "_deg", "_rad", "_cm", "_mm", "_m", "_in")
+
+
+def _unit_hint(key, allowed):
+    """A message for a field written in the wrong unit (``heading_rad`` for ``heading_deg``)."""
+    for suffix in _UNIT_SUFFIXES:
+        if key.endswith(suffix):
+            stem = key[: -len(suffix)]
+            for known in sorted(allowed):
+                if known != key and (known == stem or known.startswith(stem + "_")):
+                    return f"is in the wrong unit ({suffix[1:]}): write `{known}`"
+    return None
+
+
+def _rectangle_polygon(center, size, angle):
+    w, h = size
+    corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2.0
+    c, s = numerics.cos_(angle), numerics.sin_(angle)
+    return numerics.matmul(corners, np.array([[c, s], [-s, c]])) + np.asarray(center)
+
+
+def _ellipse_polygon(center, semi_axes, angle, n):
+    # Vertices on the ellipse; the polygon is inscribed (its edges lie inside the ellipse).
+    u = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    pts = np.stack([semi_axes[0] * numerics.cos(u), semi_axes[1] * numerics.sin(u)], axis=-1)
+    c, s = numerics.cos_(angle), numerics.sin_(angle)
+    return numerics.matmul(pts, np.array([[c, s], [-s, c]])) + np.asarray(center)
+
+
+def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool = True) -> World:
+    """Build and validate a :class:`World` from the content of an environment file.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed TOML document (see ``data/environments/*.toml`` for the format: ``name``,
+        ``description``, ``size_px``, ``px_per_cm``, tables ``start``, ``target`` and
+        optionally ``formation``, arrays of tables ``walls``, ``circles``, ``rectangles``,
+        ``polygons``, ``ellipses``).
+    source : str
+        The file name to quote in error messages.
+    require_reachable : bool
+        Refuse a target that a robot cannot reach from the start (see Notes); True by
+        default. Pass False for a world meant for geometry only (a closed wall, say).
+
+    Returns
+    -------
+    World
+        The validated world; rectangles and ellipses become polygons.
+
+    Raises
+    ------
+    ValueError
+        On an unknown key (a field in the wrong unit, e.g. ``heading_rad``, is named as
+        such), a missing field, a wrong type, a non-positive size or radius, a side longer
+        than ``MAX_SIZE_PX`` (5000 px), a point outside the area, a start pose (leader or
+        derived follower) whose disc overlaps geometry, or a target outside the area, inside
+        an obstacle, so close to one that a robot cannot sit on it, or unreachable from the
+        start (see Notes). The message starts with ``source`` and names the field.
+
+    Notes
+    -----
+    *Reachability.* The target is refused when no disc of the robot's radius ``R`` can move
+    from the start to it. The walls' and obstacles' outlines are marked on a grid of cells of
+    side ``h`` (1 px; more for areas above 500,000 px^2), with the boundary as a frame of
+    occupied cells; a cell is free when its centre lies at least ``R - 1.5 h`` from every
+    marked cell's centre (a Euclidean distance transform), and a flood fill (8-connected)
+    from the start's cell must reach the target's. A marked cell's centre lies within
+    ``h / sqrt(2)`` of the geometry, so along a free path of the disc the nearest cell
+    centres are at least ``R - sqrt(2) h`` from every marked cell, are free, and form an
+    8-connected chain: a reachable target is never refused. A passage narrower than ``2 R``
+    by up to ``3 h`` may let the check pass where the robot cannot go: the check is
+    necessary, not sufficient.
+
+    Examples
+    --------
+    >>> doc = {"name": "box", "description": "empty", "size_px": [200, 150], "px_per_cm": 1.8,
+    ...        "start": {"x": 100, "y": 75, "heading_deg": 0},
+    ...        "target": {"x": 170, "y": 75, "radius": 10}}
+    >>> parse_world(doc).target.tolist()
+    [170.0, 75.0]
+    >>> parse_world({**doc, "colour": "red"})  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: <memory>: `colour` is not a known field (known: [...]), got 'red'
+    """
+    ck = WorldChecker(source)
+    ck.table(
+        data,
+        "",
+        required=("name", "description", "size_px", "px_per_cm", "start", "target"),
+        optional=("formation", "walls", "circles", "rectangles", "polygons", "ellipses"),
+    )
+    name = ck.string(data["name"], "name")
+    description = ck.string(data["description"], "description")
+    size = data["size_px"]
+    if not isinstance(size, list) or len(size) != 2:
+        ck.fail("size_px", "must be a list [width, height]", size)
+    width = ck.number(size[0], "size_px[0]", positive=True)
+    height = ck.number(size[1], "size_px[1]", positive=True)
+    for k, side in enumerate((width, height)):
+        if side > MAX_SIZE_PX:
+            ck.fail(f"size_px[{k}]", f"must be at most {MAX_SIZE_PX} px", side)
+    px_per_cm = ck.number(data["px_per_cm"], "px_per_cm", positive=True)
+
+    def inside_area(xy, fld):
+        x, y = xy
+        if not (0.0 <= x <= width and 0.0 <= y <= height):
+            ck.fail(fld, f"must lie inside the area [0, {width:g}] x [0, {height:g}]", [x, y])
+
+    st = data["start"]
+    ck.table(st, "start", required=("x", "y", "heading_deg"))
+    start = [
+        ck.number(st["x"], "start.x"),
+        ck.number(st["y"], "start.y"),
+        math.radians(ck.number(st["heading_deg"], "start.heading_deg")),
+    ]
+    inside_area(start[:2], "start")
+    tg = data["target"]
+    ck.table(tg, "target", required=("x", "y", "radius"))
+    target = [ck.number(tg["x"], "target.x"), ck.number(tg["y"], "target.y")]
+    target_radius = ck.number(tg["radius"], "target.radius", positive=True)
+    inside_area(target, "target")
+
+    fm = data.get("formation", {})
+    ck.table(fm, "formation", required=(), optional=("a_d", "phi_d_deg", "b"))
+    defaults = FormationDefaults()
+    formation = FormationDefaults(
+        a_d=ck.number(fm.get("a_d", defaults.a_d), "formation.a_d", positive=True),
+        phi_d=math.radians(
+            ck.number(fm.get("phi_d_deg", math.degrees(defaults.phi_d)), "formation.phi_d_deg")
+        ),
+        b=ck.number(fm.get("b", defaults.b), "formation.b", nonnegative=True),
+    )
+
+    walls = []
+    for i, item in enumerate(ck.array_of_tables(data, "walls")):
+        ck.table(item, f"walls[{i}]", required=("points",))
+        pts = ck.points(item["points"], f"walls[{i}].points", 2)
+        for j, p in enumerate(pts):
+            inside_area(p, f"walls[{i}].points[{j}]")
+        walls.append(pts)
+    circles = []
+    for i, item in enumerate(ck.array_of_tables(data, "circles")):
+        ck.table(item, f"circles[{i}]", required=("center", "radius"))
+        c = ck.point(item["center"], f"circles[{i}].center")
+        inside_area(c, f"circles[{i}].center")
+        circles.append([*c, ck.number(item["radius"], f"circles[{i}].radius", positive=True)])
+    polygons = []
+    for i, item in enumerate(ck.array_of_tables(data, "rectangles")):
+        fld = f"rectangles[{i}]"
+        ck.table(item, fld, required=("center", "size"), optional=("angle_deg",))
+        c = ck.point(item["center"], f"{fld}.center")
+        sz = item["size"]
+        if not isinstance(sz, list) or len(sz) != 2:
+            ck.fail(f"{fld}.size", "must be a list [width, height]", sz)
+        sz = [ck.number(v, f"{fld}.size[{k}]", positive=True) for k, v in enumerate(sz)]
+        angle = math.radians(ck.number(item.get("angle_deg", 0.0), f"{fld}.angle_deg"))
+        inside_area(c, f"{fld}.center")
+        polygons.append(_rectangle_polygon(c, sz, angle))
+    for i, item in enumerate(ck.array_of_tables(data, "polygons")):
+        ck.table(item, f"polygons[{i}]", required=("points",))
+        pts = ck.points(item["points"], f"polygons[{i}].points", 3)
+        for j, p in enumerate(pts):
+            inside_area(p, f"polygons[{i}].points[{j}]")
+        polygons.append(pts)
+    for i, item in enumerate(ck.array_of_tables(data, "ellipses")):
+        fld = f"ellipses[{i}]"
+        ck.table(item, fld, required=("center", "semi_axes"), optional=("angle_deg", "segments"))
+        c = ck.point(item["center"], f"{fld}.center")
+        ax = item["semi_axes"]
+        if not isinstance(ax, list) or len(ax) != 2:
+            ck.fail(f"{fld}.semi_axes", "must be a list [a, b]", ax)
+        ax = [ck.number(v, f"{fld}.semi_axes[{k}]", positive=True) for k, v in enumerate(ax)]
+        angle = math.radians(ck.number(item.get("angle_deg", 0.0), f"{fld}.angle_deg"))
+        n = item.get("segments", DEFAULT_ELLIPSE_SEGMENTS)
+        if isinstance(n, bool) or not isinstance(n, int) or not 8 <= n <= 4096:
+            ck.fail(f"{fld}.segments", "must be an integer in [8, 4096]", n)
+        inside_area(c, f"{fld}.center")
+        polygons.append(_ellipse_polygon(c, ax, angle, n))
+
+    world = World(
+        name=name,
+        description=description,
+        width=width,
+        height=height,
+        px_per_cm=px_per_cm,
+        start=start,
+        target=target,
+        target_radius=target_radius,
+        walls=tuple(walls),
+        circles=np.array(circles).reshape(-1, 3),
+        polygons=tuple(polygons),
+        formation=formation,
+        source=source,
+    )
+    check_placements(world, ck)
+    if require_reachable:
+        _check_reachable(world, ck)
+    return world
+
+
+def _check_reachable(world: World, ck: WorldChecker) -> None:
+    """Refuse a target that no robot-sized disc could reach from the start (see parse_world)."""
+    from scipy import ndimage
+
+    r = constants.ROBOT_RADIUS_PX
+    res = max(1.0, math.sqrt(world.width * world.height / _REACH_CELLS))
+    nx, ny = math.ceil(world.width / res), math.ceil(world.height / res)
+    occ = np.zeros((ny + 2, nx + 2), dtype=bool)  # a frame of occupied cells: the boundary
+    occ[[0, -1]] = True
+    occ[:, [0, -1]] = True
+    supercover(occ[1:-1, 1:-1], res, world.interior_segments)
+    for x, y, cr in world.circles:  # outlines sampled every res / 4 at most
+        u = np.linspace(0.0, 2.0 * np.pi, max(16, math.ceil(8 * np.pi * cr / res)))
+        i = np.floor((x + cr * numerics.cos(u)) / res).astype(int) + 1
+        j = np.floor((y + cr * numerics.sin(u)) / res).astype(int) + 1
+        occ[np.clip(j, 0, ny + 1), np.clip(i, 0, nx + 1)] = True
+    gap = ndimage.distance_transform_edt(~occ) * res  # cell centre to an outline's cell
+    labels, _ = ndimage.label(gap >= r - 1.5 * res, structure=np.ones((3, 3)))
+
+    def label(xy):
+        return labels[min(int(xy[1] / res), ny - 1) + 1, min(int(xy[0] / res), nx - 1) + 1]
+
+    if label(world.start) != label(world.target):
+        ck.fail(
+            "target",
+            f"cannot be reached from the start: the free space of a disc of radius {r} px "
+            "does not connect them",
+            world.target.tolist(),
+        )
+
+
+def check_placements(world: World, ck: WorldChecker) -> None:
+    """Refuse a start disc (leader or derived follower) in geometry, or an unusable target.
+
+    Parameters
+    ----------
+    world : World
+        The world to check (a file's, or a generated or jittered one).
+    ck : WorldChecker
+        Names the source in the message.
+
+    Raises
+    ------
+    ValueError
+        Naming the source and the field (``start``, ``formation`` or ``target``).
+    """
+    r = constants.ROBOT_RADIUS_PX
+    follower = follower_start_pose(
+        world.start, a=world.formation.a_d, phi=world.formation.phi_d, b=world.formation.b
+    )
+    for fld, pose in (("start", world.start), ("formation", follower)):
+        gap = float(disc_clearance(world, pose[:2], radius=r))
+        if gap < 0:
+            who = "the leader's" if fld == "start" else "the follower's derived"
+            ck.fail(
+                fld,
+                f"puts {who} start disc (radius {r} px) {-gap:.3g} px into geometry",
+                [round(float(v), 3) for v in pose],
+            )
+    if point_in_obstacle(world, world.target):
+        ck.fail("target", "lies inside an obstacle", world.target.tolist())
+    if disc_clearance(world, world.target, radius=r) < 0:
+        ck.fail(
+            "target",
+            f"is closer than the robot radius ({r} px) to geometry: no robot can stand on it",
+            world.target.tolist(),
+        )
+
+
+#: Worlds large enough for nine robots (``data/many/``; errata M3).
+FIELD_WORLDS = ("field-open", "field-obstacles")
+
+
+def field_world(name="field-open") -> World:
+    """Load a world large enough for a leader and eight followers (not in the paper).
+
+    Parameters
+    ----------
+    name : {"field-open", "field-obstacles"}
+        Open space, or the same with four round obstacles (``data/many/NAME.toml``).
+
+    Returns
+    -------
+    World
+        1000 by 700 px, start at (600, 380) heading east, target 364 px away.
+
+    Raises
+    ------
+    ValueError
+        On an unknown name.
+
+    Examples
+    --------
+    >>> w = field_world("field-obstacles")
+    >>> w.size, w.start.tolist(), len(w.circles)
+    ((1000.0, 700.0), [600.0, 380.0, 0.0], 4)
+    """
+    if name not in FIELD_WORLDS:
+        raise ValueError(f"`name` must be one of {', '.join(FIELD_WORLDS)}, got {name!r}")
+    return load_world(data_path("many", f"{name}.toml"))
