@@ -1,11 +1,13 @@
 """Plots of the package's objects; the only part of the package that imports matplotlib.
 
 One module per concept (``kinematics``, ``fuzzy``, ``world``, ...), re-exported here. Every plot
-function takes ``ax=None`` (a new figure when omitted) and returns what it drew.
+function takes ``ax=None`` (a new figure when omitted) and returns what it drew;
+:func:`fingerprint` says in a few lines of text what a figure draws, for nbval to compare.
 """
 
 from formation.plotting.animation import animate_run, animation_html, frame_samples
 from formation.plotting.failure import OUTCOME_COLOURS, plot_disc_view, plot_failure_outcomes
+from formation.plotting.fingerprint import fingerprint, fingerprinted_figures
 from formation.plotting.formations import plot_formation
 from formation.plotting.fuzzy import (
     block_diagram_stages,
@@ -46,6 +48,8 @@ __all__: list[str] = [
     "draw_sensor_rays",
     "draw_trajectories",
     "draw_world",
+    "fingerprint",
+    "fingerprinted_figures",
     "frame_samples",
     "plot_block_diagram",
     "plot_collisions",
