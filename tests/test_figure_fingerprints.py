@@ -10,6 +10,7 @@ suite red, and the report names the figure.
 import decimal
 import json
 import os
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -326,6 +327,27 @@ def test_nbval_fails_and_names_the_figure_when_a_value_or_a_label_changes(tmp_pa
         # nbval shows the cell's input (the name= line) and pytest's diff of the outputs
         assert 'name="Fig 99: synthetic"' in failures[file][0], failures[file][0]
         assert changed in failures[file][0], failures[file][0]
+
+
+@pytest.mark.slow
+def test_nbval_fails_on_chapter_1_when_fig_1_draws_another_posture(tmp_path):
+    # The real chapter, copied: its Fig 1 drawn with another desired bearing (nothing else
+    # printed moves) fails its fingerprint cell only, and the report names Fig 1.
+    chapter = ROOT / "notebooks" / "01_kinematics.ipynb"
+    same, moved = tmp_path / "same_01.ipynb", tmp_path / "moved_01.ipynb"
+    shutil.copy(chapter, same)
+    nb = json.loads(chapter.read_text())
+    cells = [c for c in nb["cells"] if "plot_formation_geometry(" in "".join(c["source"])]
+    assert len(cells) == 1, "chapter 1 should draw Fig 1 in one cell"
+    source = "".join(cells[0]["source"])
+    assert "phi_d=-2.5" in source
+    cells[0]["source"] = source.replace("phi_d=-2.5", "phi_d=-2.4")
+    moved.write_text(json.dumps(nb))
+    proc, failures = _nbval([same, moved], tmp_path)
+    log = proc.stdout[-4000:] + proc.stderr[-2000:]
+    assert failures["same_01.ipynb"] == [], log
+    assert len(failures["moved_01.ipynb"]) == 1, log
+    assert 'name="Fig 1' in failures["moved_01.ipynb"][0], failures["moved_01.ipynb"][0]
 
 
 # --- the same fingerprints on an emulated CPU ------------------------------------------------
