@@ -11,7 +11,7 @@ JB_FLAGS := -W -n --keep-going
 JB_BUILD := $(BIN)/jupyter-book build . --config book/_config.yml --toc book/_toc.yml \
             --path-output book $(JB_FLAGS)
 
-.PHONY: all book test lint lock clean venv robustness-data
+.PHONY: all book test lint lock clean venv robustness-data figures
 
 all: test book
 
@@ -36,6 +36,14 @@ lint: $(STAMP)
 
 test: lint
 	MPLBACKEND=Agg $(BIN)/python -m pytest
+
+# Update the references nbval compares: re-execute notebooks in place (every one by default;
+# one with NOTEBOOKS=notebooks/04_trajectories.ipynb), then commit them. Their committed outputs
+# hold the printed numbers and the fingerprints of the figures (formation.plotting.fingerprint).
+# Chapter 11 counts the fingerprints the other chapters print, so it comes last (glob order).
+NOTEBOOKS ?= notebooks/*.ipynb
+figures: $(STAMP)
+	MPLBACKEND=Agg $(BIN)/jupyter nbconvert --to notebook --execute --inplace $(NOTEBOOKS)
 
 # Chapter 8's grids at 1,000 runs per cell (about 16 minutes on two cores), stored in
 # data/robustness/. Rerun after a change that moves any simulated value: the chapter re-runs
