@@ -45,7 +45,7 @@ NOTEBOOKS ?= notebooks/*.ipynb
 figures: $(STAMP)
 	MPLBACKEND=Agg $(BIN)/jupyter nbconvert --to notebook --execute --inplace $(NOTEBOOKS)
 
-# Chapter 8's grids at 1,000 runs per cell (about 16 minutes on two cores), stored in
+# Chapter 8's grids at 1,000 runs per cell (about 25 minutes on two cores), stored in
 # data/robustness/. Rerun after a change that moves any simulated value: the chapter re-runs
 # part of every grid, and computes a grid itself (and warns) when its table is stale.
 robustness-data: $(STAMP)
