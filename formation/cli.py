@@ -2,8 +2,10 @@
 
 ``python -m formation run --env ENV --leader KIND --follower KIND --out DIR`` runs a batch of
 seeded simulations of one scenario (``--formation SHAPE --followers N`` for more robots) and
-writes ``DIR/summary.csv`` (one row per run) and, for a single run, ``DIR/trajectory.csv``.
-The same arguments give the same files, byte for byte. A bad argument exits with status 2
+writes ``DIR/summary.csv`` (one row per run), for a single run ``DIR/trajectory.csv``, and
+``DIR/run.json`` (the options that made them). The folder's files appear together or not at
+all; a folder that holds another command's outputs is replaced only with ``--replace``. The
+same arguments give the same files, byte for byte. A bad argument exits with status 2
 and a one-line message naming it; a finished command exits 0 whether or not the robots
 succeeded.
 
@@ -19,6 +21,7 @@ beside it (:mod:`formation.studies.stored`).
 import argparse
 import contextlib
 import io
+import json
 import math
 import os
 import sys
@@ -58,6 +61,23 @@ def _non_negative_int(text):
     return _integer(text, minimum=0, what="a non-negative integer")
 
 
+#: Seeds are 63-bit (the summary's ``seed`` column is an int64).
+SEED_LIMIT = 2**63
+
+
+def _seed(text):
+    value = _integer(text, minimum=0, what="a non-negative integer")
+    if value >= SEED_LIMIT:
+        raise argparse.ArgumentTypeError(f"must be below 2**63, got {text!r}")
+    return value
+
+
+def _out_folder(text):
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a folder, got ''")
+    return Path(text)
+
+
 def _non_negative(text):
     try:
         value = float(text)
@@ -93,11 +113,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--follower", required=True, choices=FOLLOWER_KINDS, help="follower controller"
     )
-    run.add_argument("--out", required=True, type=Path, help="output folder (created)")
+    run.add_argument("--out", required=True, type=_out_folder,
+                     help="output folder (created; see --replace)")  # fmt: skip
+    run.add_argument("--replace", action="store_true",
+                     help="replace an output folder that holds another run's outputs")  # fmt: skip
     run.add_argument(
         "--runs", type=_positive_int, default=1, help="batched runs, seeds S..S+R-1 (default 1)"
     )
-    run.add_argument("--seed", type=_non_negative_int, default=0, help="first seed S (default 0)")
+    run.add_argument("--seed", type=_seed, default=0, help="first seed S (default 0)")
     run.add_argument(
         "--sensor-noise",
         type=_non_negative,
@@ -216,8 +239,53 @@ def _scenario_error(err) -> str:
     return text
 
 
+#: The files of a run folder; a folder holding anything else is never replaced.
+RUN_FILES = ("run.json", "summary.csv", "trajectory.csv")
+_RECORDED = ("env", "leader", "follower", "runs", "seed", "sensor_noise", "actuator_noise",
+             "leader_fails_at", "leader_failure", "rules", "no_takeover", "t_max", "formation",
+             "followers")  # fmt: skip
+
+
+def _run_options(args) -> dict:
+    """What ``run.json`` records: every option but where the files go."""
+    return {name: getattr(args, name) for name in _RECORDED}
+
+
+def _check_out(args, parser, options):
+    """Refuse an --out we may not write or may not replace, before anything runs."""
+    out = args.out
+    existing = out
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing != out and not (existing.is_dir() and os.access(existing, os.W_OK)):
+        parser.error(f"argument --out: cannot create a folder under {str(existing)!r}")
+    if not out.exists():
+        return
+    if not out.is_dir() or out.is_symlink():
+        parser.error(f"argument --out: {str(out)!r} exists and is not a folder")
+    if not os.access(out.parent, os.W_OK):
+        parser.error(f"argument --out: cannot replace {str(out)!r}: its parent is not writable")
+    names = sorted(p.name for p in out.iterdir())
+    if not names:
+        return
+    others = [n for n in names if n not in RUN_FILES]
+    if others:
+        parser.error(f"argument --out: {str(out)!r} holds files that are not a run's outputs "
+                     f"({', '.join(others[:3])}{', ...' if len(others) > 3 else ''}); "
+                     "choose another folder")  # fmt: skip
+    try:
+        before = json.loads((out / "run.json").read_text()).get("options")
+    except (OSError, ValueError, AttributeError):
+        before = None
+    if before != json.loads(json.dumps(options)) and not args.replace:
+        what = (
+            "another run's outputs" if before is not None else "a run's outputs of unknown options"
+        )
+        parser.error(f"argument --out: {str(out)!r} holds {what}; pass --replace to replace them")
+
+
 def _run(args, parser) -> int:
-    from formation.studies._execution import write_atomically
+    from formation.studies._execution import write_folder_atomically
     from formation.studies.scenario import Scenario
 
     try:
@@ -230,11 +298,11 @@ def _run(args, parser) -> int:
         )  # fmt: skip
     except (TypeError, ValueError) as err:  # the same message as sweep files and the API
         parser.error(_scenario_error(err))
-    existing = args.out
-    while not existing.exists() and existing != existing.parent:
-        existing = existing.parent
-    if not (existing.is_dir() and os.access(existing, os.W_OK)):
-        parser.error(f"argument --out: cannot create a folder under {str(existing)!r}")
+    if args.seed + args.runs > SEED_LIMIT:
+        parser.error(f"argument --runs: seeds {args.seed}..{args.seed + args.runs - 1} go "
+                     "beyond 2**63 - 1")  # fmt: skip
+    options = _run_options(args)
+    _check_out(args, parser, options)
     try:
         result = scenario.run(range(args.seed, args.seed + args.runs), record=args.runs == 1)
     except ValueError as err:  # a malformed environment file, or a bad combination
@@ -247,15 +315,15 @@ def _run(args, parser) -> int:
     def csv(frame):
         return frame.to_csv(index=False, lineterminator="\n")
 
+    files = {"summary.csv": csv(result.summary())}
+    if args.runs == 1:
+        files["trajectory.csv"] = csv(result.trajectory(0))
+    record = {"command": "python -m formation run", "formation": __version__,
+              "options": options, "files": sorted(files)}  # fmt: skip
+    files["run.json"] = json.dumps(record, indent=1) + "\n"
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        # The summary goes last: once it is there, every file of the run is complete. A
-        # trajectory left by an earlier single run would pass for this batch's: removed.
-        if args.runs == 1:
-            write_atomically(out / "trajectory.csv", csv(result.trajectory(0)))
-        else:
-            (out / "trajectory.csv").unlink(missing_ok=True)
-        write_atomically(out / "summary.csv", csv(result.summary()))
+        out.parent.mkdir(parents=True, exist_ok=True)
+        write_folder_atomically(out, files)
     except OSError as err:
         parser.error(f"argument --out: cannot write to {str(out)!r}: {err.strerror or err}")
     s = result.summary()

@@ -1,5 +1,6 @@
 """Tests of the command line, `python -m formation run` (the contract of issue 5)."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -174,12 +175,81 @@ def test_unwritable_output_exits_two_naming_it(tmp_path):
     assert len(line.splitlines()) == 1 and "--out" in line, line
 
 
-def test_batch_removes_a_stale_trajectory(tmp_path):
+def _files(folder):
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def test_rerun_of_the_same_command_replaces_its_own_outputs(tmp_path):
     out = tmp_path / "o"
-    assert _run(out, "--t-max", "2").returncode == 0 and (out / "trajectory.csv").exists()
-    assert _run(out, "--runs", "2", "--t-max", "2").returncode == 0
-    assert not (out / "trajectory.csv").exists()  # it belonged to the earlier single run
+    assert _run(out, "--t-max", "2").returncode == 0
+    first = _files(out)
+    assert set(first) == {"run.json", "summary.csv", "trajectory.csv"}
+    assert _run(out, "--t-max", "2").returncode == 0
+    assert _files(out) == first
+    record = json.loads(first["run.json"])
+    assert record["options"]["t_max"] == 2.0 and record["files"] == [
+        "summary.csv",
+        "trajectory.csv",
+    ]
+    assert all((out / n).stat().st_mode & 0o777 == 0o644 for n in first)
+
+
+def test_another_command_into_a_run_folder_is_refused_unless_replace(tmp_path):
+    out = tmp_path / "o"
+    assert _run(out, "--t-max", "2").returncode == 0
+    before = _files(out)
+    refused = _run(out, "--runs", "2", "--t-max", "2")
+    assert refused.returncode == 2 and "Traceback" not in refused.stderr
+    line = refused.stderr.strip()
+    assert len(line.splitlines()) == 1 and "--out" in line and "--replace" in line, line
+    assert _files(out) == before  # untouched
+    assert _run(out, "--runs", "2", "--t-max", "2", "--replace").returncode == 0
+    after = _files(out)
+    assert set(after) == {"run.json", "summary.csv"}  # the single run's trajectory went with it
     assert len(pd.read_csv(out / "summary.csv")) == 2
+    assert json.loads(after["run.json"])["options"]["runs"] == 2
+
+
+def test_a_folder_with_other_files_is_never_replaced(tmp_path):
+    out = tmp_path / "o"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    for extra in ((), ("--replace",)):
+        result = _run(out, "--t-max", "2", *extra)
+        assert result.returncode == 2 and "notes.txt" in result.stderr, result.stderr
+        assert _files(out) == {"notes.txt": b"mine"}
+
+
+def test_an_empty_folder_and_a_file_as_out(tmp_path):
+    (tmp_path / "empty").mkdir()
+    assert _run(tmp_path / "empty", "--t-max", "2").returncode == 0
+    (tmp_path / "f").write_text("x")
+    result = _run(tmp_path / "f", "--t-max", "2")
+    assert result.returncode == 2 and "not a folder" in result.stderr
+    assert (tmp_path / "f").read_text() == "x"
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [
+        (["--out", ""], "--out"),
+        (["--out", "  "], "--out"),
+        (["--seed", str(2**63)], "--seed"),
+        (["--seed", str(2**64)], "--seed"),
+        (["--seed", str(2**63 - 1), "--runs", "2"], "--runs"),
+    ],
+    ids=["empty-out", "blank-out", "seed-2**63", "seed-2**64", "seeds-overflow"],
+)
+def test_out_and_seed_bounds_exit_two_naming_the_option(tmp_path, args, named):
+    from formation.cli import run_in_process
+
+    argv = ["run", "--env", "open", "--leader", "it2", "--follower", "it2", "--out",
+            str(tmp_path / "o"), "--t-max", "0.1", *args]  # fmt: skip
+    code, err = run_in_process(argv)
+    line = err.strip()
+    assert code == 2 and len(line.splitlines()) == 1 and named in line, line
+    assert "array(" not in line and not (tmp_path / "o").exists()
+    assert list(Path.cwd().glob("summary.csv")) == []
 
 
 _OPEN = (Path(__file__).resolve().parents[1] / "data" / "environments" / "open.toml").read_text()

@@ -13,13 +13,20 @@ import multiprocessing
 import os
 import queue
 import secrets
+import shutil
 import signal
 import sys
 import threading
 import time
 from pathlib import Path
 
-__all__ = ["InProcessExecutor", "process_pool", "run_tasks", "write_atomically"]
+__all__ = [
+    "InProcessExecutor",
+    "process_pool",
+    "run_tasks",
+    "write_atomically",
+    "write_folder_atomically",
+]
 
 
 class InProcessExecutor(cf.Executor):
@@ -257,3 +264,86 @@ def write_atomically(path, data, *, mode=0o644):
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+_AT_FDCWD = -100
+_RENAME_EXCHANGE = 2
+
+
+def _exchange(a, b) -> bool:
+    """Swap two existing paths in one step (Linux ``renameat2``); False where unsupported."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p,
+                          ctypes.c_uint]  # fmt: skip
+    if renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0:
+        return True
+    errno = ctypes.get_errno()
+    if errno in (22, 38, 95):  # EINVAL, ENOSYS, EOPNOTSUPP: the file system cannot swap
+        return False
+    raise OSError(errno, os.strerror(errno), str(b))
+
+
+def write_folder_atomically(path, files, *, mode=0o644):
+    """Write a folder's files aside, then put the folder in place in one step.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The folder. Its parent must exist. If it exists it is replaced as a whole: the caller
+        decides first whether that is allowed.
+    files : dict of str to str or bytes
+        File name (no folder part) to content.
+    mode : int
+        The files' permissions (``0o644``).
+
+    Notes
+    -----
+    The files go into a hidden sibling folder; then that folder is renamed to ``path``
+    (``path`` missing or empty) or swapped with it in one ``renameat2(RENAME_EXCHANGE)``
+    (Linux), and the old content is removed. So ``path`` holds either all of its old files or
+    all of the new ones, whenever the process is killed; a kill can at most leave a hidden
+    ``.NAME.*.tmp`` folder beside it. Where the swap is not available, the old folder is first
+    renamed aside: a kill between the two renames leaves ``path`` missing and the old files in
+    the hidden folder, never a mix.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     write_folder_atomically(Path(d) / "run", {"a.txt": "1", "b.txt": "2"})
+    ...     write_folder_atomically(Path(d) / "run", {"a.txt": "3"})
+    ...     sorted(p.name for p in (Path(d) / "run").iterdir())
+    ['a.txt']
+    """
+    path = Path(path)
+    for name in files:
+        if not name or Path(name).name != name or name in (".", ".."):
+            raise ValueError(f"`files`: {name!r} is not a plain file name")
+    tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
+    tmp.mkdir()
+    try:
+        for name, data in files.items():
+            write_atomically(tmp / name, data, mode=mode)
+        os.chmod(tmp, 0o755)
+        if path.is_dir() and not any(path.iterdir()):
+            path.rmdir()
+        if not path.exists():
+            os.rename(tmp, path)
+            return
+        if not path.is_dir() or path.is_symlink():
+            raise NotADirectoryError(20, "not a folder", str(path))
+        if not _exchange(tmp, path):
+            aside = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.old.tmp"
+            os.rename(path, aside)
+            os.rename(tmp, path)
+            tmp = aside
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    shutil.rmtree(tmp, ignore_errors=True)  # after the swap it holds the old files
