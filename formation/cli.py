@@ -30,7 +30,7 @@ from pathlib import Path
 from formation._version import __version__
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.fuzzy import RULE_READINGS
-from formation.sim.config import SHAPES
+from formation.sim.config import SHAPES, check_batch
 
 __all__ = ["build_parser", "main", "run_in_process"]
 
@@ -227,7 +227,7 @@ _OPTIONS = {"env": "--env", "leader": "--leader", "follower": "--follower",
             "sensor_noise": "--sensor-noise", "actuator_noise": "--actuator-noise",
             "leader_fails_at": "--leader-fails-at", "leader_failure": "--leader-failure",
             "rules": "--rules", "n_followers": "--followers", "shape": "--formation",
-            "t_max": "--t-max"}  # fmt: skip
+            "t_max": "--t-max", "seeds": "--runs"}  # fmt: skip
 
 
 def _scenario_error(err) -> str:
@@ -296,6 +296,8 @@ def _run(args, parser) -> int:
             rules=args.rules, takeover=not args.no_takeover, n_followers=args.followers,
             shape=args.formation, t_max=args.t_max,
         )  # fmt: skip
+        config = scenario.sim_config()  # the limits of SimConfig, before anything runs
+        check_batch(args.runs, args.followers + 1, config.n_steps_max, record=args.runs == 1)
     except (TypeError, ValueError) as err:  # the same message as sweep files and the API
         parser.error(_scenario_error(err))
     if args.seed + args.runs > SEED_LIMIT:

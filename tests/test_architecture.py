@@ -99,9 +99,10 @@ def test_no_private_name_crosses_a_module(name, path):
 
 @pytest.mark.parametrize(("name", "path"), list(_modules()), ids=lambda v: str(v))
 def test_no_import_of_the_package_hides_in_a_function(name, path):
-    # The command line defers its rooms to keep `--help` fast; everything else imports at the
-    # top, except the compiled kernels.
-    if name in ("formation.cli", "formation"):
+    # The command line defers its rooms to keep `--help` fast, and its entry point guards its
+    # one import (a wrong data folder is one line); everything else imports at the top, except
+    # the compiled kernels.
+    if name in ("formation.cli", "formation", "formation.__main__"):
         return
     hidden = [f"line {line}: {module}" for line, module, _, top in _imports(path)
               if not top and module not in DEFERRED]  # fmt: skip

@@ -237,8 +237,20 @@ def test_an_empty_folder_and_a_file_as_out(tmp_path):
         (["--seed", str(2**63)], "--seed"),
         (["--seed", str(2**64)], "--seed"),
         (["--seed", str(2**63 - 1), "--runs", "2"], "--runs"),
+        (["--runs", str(2**40)], "--runs"),
+        (["--t-max", "1e300"], "--t-max"),
+        (["--actuator-noise", "1e308"], "--actuator-noise"),
     ],
-    ids=["empty-out", "blank-out", "seed-2**63", "seed-2**64", "seeds-overflow"],
+    ids=[
+        "empty-out",
+        "blank-out",
+        "seed-2**63",
+        "seed-2**64",
+        "seeds-overflow",
+        "runs-2**40",
+        "t-max-1e300",
+        "actuator-noise-1e308",
+    ],
 )
 def test_out_and_seed_bounds_exit_two_naming_the_option(tmp_path, args, named):
     from formation.cli import run_in_process
@@ -325,3 +337,28 @@ def test_fuzz_main_refuses_bad_values_in_one_line(tmp_path_factory, env, runs, s
         assert not out.exists()
     else:
         assert (out / "summary.csv").exists()
+
+
+def test_a_missing_data_folder_is_one_line_even_for_help(tmp_path):
+    import os
+
+    env = {**os.environ, "FORMATION_DATA": str(tmp_path / "nonexistent")}
+    for args in (["--help"], ["run", "--env", "open"]):
+        proc = subprocess.run([sys.executable, "-m", "formation", *args], capture_output=True,
+                              text=True, env=env, timeout=120)  # fmt: skip
+        line = proc.stderr.strip()
+        assert proc.returncode == 2 and len(line.splitlines()) == 1, line
+        assert "FORMATION_DATA" in line and "Traceback" not in line
+
+
+def test_ctrl_c_during_start_up_exits_130_without_a_traceback():
+    import signal
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "formation", "--help"], text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    time.sleep(0.3)  # the package is still loading (numba, scipy, the data)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode in (0, 130), (proc.returncode, err)  # 0: --help won the race
+    assert "Traceback" not in err

@@ -1,6 +1,7 @@
 """Tests of formation.sim: stepping, limits, collisions, failures, records and batching."""
 
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -581,3 +582,59 @@ def test_run_noise_rejects_bad_levels(noise):
     with pytest.raises(ValueError, match="`run_noise`"):
         simulate(load_world("open"), leader=ConstantController(5.0, 0.0),
                  follower=ConstantController(5.0, 0.0), seeds=[0, 1], run_noise=noise)  # fmt: skip
+
+
+# --- bounds: what cannot fit or cannot end is refused up front ---------------------------
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "named"),
+    [
+        ({"t_max": 1e300}, "control periods"),
+        ({"dt": 1e-300}, "control periods"),
+        ({"t_max": 1e6 + 0.5, "dt": 0.1}, "control periods"),
+        ({"actuator_noise": 1e308}, "`actuator_noise` must be at most 10"),
+        ({"actuator_noise": 10.5}, "`actuator_noise` must be at most 10"),
+    ],
+    ids=["t_max-1e300", "dt-1e-300", "just-over", "noise-1e308", "noise-10.5"],
+)
+def test_sim_config_bounds_what_cannot_end_or_stay_finite(kwargs, named):
+    with pytest.raises(ValueError, match=re.escape(named)):
+        SimConfig(**kwargs)
+
+
+def test_sim_config_at_its_bounds_is_accepted():
+    from formation.sim import MAX_ACTUATOR_NOISE, MAX_STEPS
+
+    assert SimConfig(t_max=MAX_STEPS * 0.1, dt=0.1).n_steps_max == MAX_STEPS
+    assert SimConfig(actuator_noise=MAX_ACTUATOR_NOISE).actuator_noise == MAX_ACTUATOR_NOISE
+
+
+def test_check_batch_refuses_what_exceeds_the_limit_and_says_it():
+    from formation.sim import batch_bytes, check_batch
+
+    need = batch_bytes(1000, 2, 3000, record=True)
+    check_batch(1000, 2, 3000, record=True, limit=need)  # exactly at the limit: accepted
+    pattern = r"`seeds`: a batch of 1,000 runs of 2 robots, 3,000 steps recorded needs about \d"
+    with pytest.raises(ValueError, match=pattern):
+        check_batch(1000, 2, 3000, record=True, limit=need - 1)
+    assert batch_bytes(10, 2, 3000, record=False) < batch_bytes(10, 2, 3000, record=True)
+    assert batch_bytes(20, 2, 3000, record=True) == 2 * batch_bytes(10, 2, 3000, record=True)
+
+
+def test_simulate_refuses_a_batch_beyond_memory_before_allocating(monkeypatch):
+    from formation.sim import config as sim_config
+
+    monkeypatch.setattr(sim_config, "_memory_limit", lambda: 2**20)  # 1 MiB
+    with pytest.raises(ValueError, match="`seeds`: a batch of 300 runs"):
+        simulate(load_world("open"), leader=ConstantController(9.0, 0.0),
+                 follower=ConstantController(9.0, 0.0), seeds=range(300))  # fmt: skip
+
+
+@pytest.mark.parametrize("seeds", [[2**63], np.array([2**63], dtype=np.uint64), [2**64], [-1],
+                                   [1.5], list(range(-3, 10))])  # fmt: skip
+def test_seeds_beyond_63_bits_or_not_integers_are_refused_without_a_numpy_repr(seeds):
+    with pytest.raises(ValueError, match="`seeds` must be non-negative integers below 2") as err:
+        simulate(load_world("open"), leader=ConstantController(9.0, 0.0),
+                 follower=ConstantController(9.0, 0.0), seeds=seeds)  # fmt: skip
+    assert "array(" not in str(err.value) and len(str(err.value)) < 120

@@ -12,13 +12,25 @@ References
    Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
 """
 
-from formation.sim.config import SHAPES, Formation, SimConfig, formation_shape, shape_layout
+from formation.sim.config import (
+    MAX_ACTUATOR_NOISE,
+    MAX_STEPS,
+    SHAPES,
+    Formation,
+    SimConfig,
+    batch_bytes,
+    check_batch,
+    formation_shape,
+    shape_layout,
+)
 from formation.sim.loop import simulate
 from formation.sim.protocol import ConstantController, GoToTarget, Observation, Role
 from formation.sim.result import SimResult
 from formation.world.geometry import set_up_worlds
 
 __all__ = [
+    "MAX_ACTUATOR_NOISE",
+    "MAX_STEPS",
     "SHAPES",
     "ConstantController",
     "Formation",
@@ -27,6 +39,8 @@ __all__ = [
     "Role",
     "SimConfig",
     "SimResult",
+    "batch_bytes",
+    "check_batch",
     "formation_shape",
     "set_up_worlds",
     "shape_layout",

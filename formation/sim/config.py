@@ -33,6 +33,7 @@ References
 """
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,8 +43,18 @@ from formation.faults import Fault
 from formation.kinematics import follower_start_pose
 from formation.sensors import SensorModel
 
-__all__ = ["SHAPES", "V_HALF_ANGLE_RAD", "Formation", "SimConfig", "formation_shape",
+__all__ = ["MAX_ACTUATOR_NOISE", "MAX_STEPS", "SHAPES", "V_HALF_ANGLE_RAD", "Formation",
+           "SimConfig", "batch_bytes", "check_batch", "formation_shape",
            "shape_layout"]  # fmt: skip
+
+#: The most control periods a run may have (``t_max / dt``): 11.6 days at the paper's 0.1 s.
+MAX_STEPS = 10_000_000
+#: The largest relative actuator noise (sigma of the multiplicative error): 1000 %.
+MAX_ACTUATOR_NOISE = 10.0
+# What a batch holds, measured (tracemalloc, IT2 pair) and doubled: per robot of a run for
+# the live state, per robot-step for a recorded trajectory.
+_BYTES_PER_ROBOT = 4096
+_BYTES_PER_ROBOT_STEP = 512
 
 
 @dataclass(frozen=True)
@@ -139,6 +150,12 @@ class SimConfig:
             raise ValueError(
                 f"`actuator_noise` must be finite and non-negative, got {self.actuator_noise!r}"
             )
+        if self.actuator_noise > MAX_ACTUATOR_NOISE:
+            raise ValueError(f"`actuator_noise` must be at most {MAX_ACTUATOR_NOISE:g} (a "
+                             f"relative sigma), got {self.actuator_noise!r}")  # fmt: skip
+        if self.t_max / self.dt > MAX_STEPS:
+            raise ValueError(f"`t_max` / `dt` must be at most {MAX_STEPS:,} control periods, got "
+                             f"{self.t_max!r} / {self.dt!r}")  # fmt: skip
         if not isinstance(self.sensor, SensorModel):
             raise TypeError(f"`sensor` must be a SensorModel, got {type(self.sensor).__name__}")
         if self.leader_fails_at is not None and not (
@@ -173,6 +190,75 @@ class SimConfig:
     def n_steps_max(self) -> int:
         """Number of control periods in ``t_max`` (rounded up)."""
         return math.ceil(self.t_max / self.dt - 1e-9)
+
+
+def batch_bytes(n_runs, n_robots, n_steps, *, record) -> int:
+    """Estimate the memory a batch of runs needs, bytes (an upper bound, not a measurement).
+
+    Parameters
+    ----------
+    n_runs, n_robots, n_steps : int
+        Runs in the batch, robots per run, control periods per run (at most).
+    record : bool
+        Whether the trajectories are kept.
+
+    Returns
+    -------
+    int
+        About 4 KiB per robot of a run, plus 512 bytes per recorded robot-step (twice what
+        was measured for the IT2 formation).
+
+    Examples
+    --------
+    >>> batch_bytes(100, 2, 3000, record=True) // 2**20
+    293
+    """
+    live = n_runs * n_robots * _BYTES_PER_ROBOT
+    return live + (n_runs * n_robots * n_steps * _BYTES_PER_ROBOT_STEP if record else 0)
+
+
+def _memory_limit() -> int:
+    """Half of this machine's physical memory, bytes (16 GiB where it cannot be read)."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
+    except (ValueError, OSError, AttributeError):
+        return 16 * 2**30
+
+
+def check_batch(n_runs, n_robots, n_steps, *, record, limit=None):
+    """Refuse a batch that would not fit in memory, before anything is allocated.
+
+    Parameters
+    ----------
+    n_runs, n_robots, n_steps : int
+        Runs, robots per run, control periods per run.
+    record : bool
+        Whether the trajectories are kept.
+    limit : int, optional
+        Bytes; half of the physical memory by default.
+
+    Raises
+    ------
+    ValueError
+        Naming ``seeds`` (the runs) with the estimate (:func:`batch_bytes`) and the limit.
+
+    Examples
+    --------
+    >>> try:
+    ...     check_batch(2**40, 2, 3000, record=False, limit=2**30)
+    ... except ValueError as err:
+    ...     print(str(err)[:60])
+    `seeds`: a batch of 1,099,511,627,776 runs of 2 robots needs
+    """
+    which = " (half the physical memory)" if limit is None else ""
+    limit = _memory_limit() if limit is None else limit
+    need = batch_bytes(n_runs, n_robots, n_steps, record=record)
+    if need > limit:
+        kept = f", {n_steps:,} steps recorded" if record else ""
+        raise ValueError(f"`seeds`: a batch of {n_runs:,} runs of {n_robots} robots{kept} needs "
+                         f"about {need // 2**20:,} MiB, more than the limit of "
+                         f"{limit // 2**20:,} MiB{which}; run fewer seeds "
+                         "per batch (a sweep splits them)")  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -34,7 +34,7 @@ import pandas as pd
 from formation import numerics
 from formation.kinematics import unicycle_step_unchecked, wrap_angle
 from formation.sensors import SENSOR_NAMES, cast_ranges, corrupt_ranges
-from formation.sim.config import Formation, SimConfig
+from formation.sim.config import Formation, SimConfig, check_batch
 from formation.sim.protocol import Observation, Role
 from formation.sim.result import TRACK_NAMES, SimResult
 from formation.world.geometry import (
@@ -103,8 +103,11 @@ def _checked_seeds(seeds):
     arr = np.atleast_1d(np.asarray(seeds))
     if arr.size == 0:
         raise ValueError("`seeds` must hold at least one seed, got none")
-    if arr.ndim != 1 or arr.dtype.kind not in "iu" or (arr < 0).any():
-        raise ValueError(f"`seeds` must be non-negative integers, got {np.asarray(seeds)!r}")
+    if arr.ndim != 1 or arr.dtype.kind not in "iu" or (arr < 0).any() or (
+            arr.dtype.kind == "u" and (arr >= 2**63).any()):  # fmt: skip
+        shown = np.asarray(seeds).ravel()[:4].tolist()
+        raise ValueError(f"`seeds` must be non-negative integers below 2**63, got {shown}"
+                         f"{' ...' if np.size(seeds) > 4 else ''}")  # fmt: skip
     return [int(s) for s in arr]
 
 
@@ -254,6 +257,7 @@ def simulate(
         if not (callable(ctrl) and hasattr(ctrl, "init_state")):
             raise TypeError(f"`{name}` must be an object with init_state and __call__")
     run_noise = _checked_run_noise(run_noise, config, n_runs)
+    check_batch(n_runs, formation.n_robots, config.n_steps_max, record=record)
     return _Simulation(worlds, leader, follower, seeds, config, formation, supervisor,
                        start_poses, run_noise, record).run_all()  # fmt: skip
 

@@ -31,7 +31,15 @@ from formation._data import data_path
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS, ControllerSet, make_controllers
 from formation.fuzzy import RULE_READINGS
 from formation.metrics import RAD_S_TO_RPM, robot_summary
-from formation.sim import SHAPES, Formation, SimConfig, SimResult, formation_shape, simulate
+from formation.sim import (
+    SHAPES,
+    Formation,
+    SimConfig,
+    SimResult,
+    check_batch,
+    formation_shape,
+    simulate,
+)
 from formation.world import World, jitter_world, load_world, world_names
 
 __all__ = [
@@ -371,6 +379,9 @@ class Scenario:
             differ, ``leader_starts`` is not one finite pose per seed, or a start pose puts a
             robot outside the area, in an obstacle or on another robot.
         """
+        if isinstance(seeds, range):  # a batch too large for memory is refused before a list
+            check_batch(len(seeds), self.n_followers + 1, self.sim_config().n_steps_max,
+                        record=record)  # fmt: skip
         seeds = list(seeds)
         worlds = () if worlds is None else tuple(worlds)
         if worlds and len(worlds) != len(seeds):
