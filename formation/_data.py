@@ -7,8 +7,14 @@ variable ``FORMATION_DATA`` to use a copy of that folder elsewhere.
 """
 
 import os
+import stat
 import tomllib
 from pathlib import Path
+
+__all__ = ["MAX_INPUT_BYTES", "data_path", "read_input", "read_toml"]
+
+#: The largest input file the package reads (a world, sweep or grid file, a PNG): 64 MiB.
+MAX_INPUT_BYTES = 64 * 2**20
 
 
 def data_path(*parts: str) -> Path:
@@ -46,13 +52,82 @@ def data_path(*parts: str) -> Path:
     return path
 
 
+def read_input(path, what: str, *, max_bytes=MAX_INPUT_BYTES) -> bytes:
+    """Read an input file whole, if it is a regular file of at most ``max_bytes``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file (a symbolic link is followed, and what it points to must be regular).
+    what : str
+        What the file is, for the message ("world file").
+    max_bytes : int
+        The largest size accepted.
+
+    Returns
+    -------
+    bytes
+        The content.
+
+    Raises
+    ------
+    ValueError
+        If the file is missing or unreadable, not a regular file (a device such as
+        ``/dev/zero``, a FIFO, a folder) or larger than ``max_bytes``; the message starts with
+        its path. A device or a FIFO is never opened, so nothing blocks or reads forever.
+
+    Examples
+    --------
+    >>> try:
+    ...     read_input("/dev/zero", "world file")
+    ... except ValueError as err:
+    ...     print(err)
+    /dev/zero: the world file must be a regular file (this is a character device)
+    """
+    path = Path(path)
+    try:
+        info = os.stat(path)
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read the {what}: {err.strerror}") from None
+    if not stat.S_ISREG(info.st_mode):
+        kind = ("a folder" if stat.S_ISDIR(info.st_mode) else
+                "a FIFO" if stat.S_ISFIFO(info.st_mode) else
+                "a character device" if stat.S_ISCHR(info.st_mode) else
+                "a block device" if stat.S_ISBLK(info.st_mode) else
+                "a socket" if stat.S_ISSOCK(info.st_mode) else "not a file")  # fmt: skip
+        raise ValueError(f"{path}: the {what} must be a regular file (this is {kind})")
+    if info.st_size > max_bytes:
+        raise ValueError(f"{path}: the {what} is {info.st_size:,} bytes, more than the limit "
+                         f"of {max_bytes:,}")  # fmt: skip
+    try:
+        with path.open("rb") as handle:
+            data = handle.read(max_bytes + 1)
+    except OSError as err:
+        raise ValueError(f"{path}: cannot read the {what}: {err.strerror}") from None
+    if len(data) > max_bytes:  # it grew while we read
+        raise ValueError(f"{path}: the {what} is more than the limit of {max_bytes:,} bytes")
+    return data
+
+
+def parse_toml(data: bytes, path, what: str) -> dict:
+    """Parse TOML bytes read from ``path``; every failure is a ValueError naming the file."""
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise ValueError(f"{path}: not UTF-8 text: {err.reason} at byte {err.start}") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{path}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise ValueError(f"{path}: the {what} nests its tables or arrays too deeply") from None
+
+
 def read_toml(path, what: str) -> tuple[Path, dict]:
     """Read a TOML file whose errors name it.
 
     Parameters
     ----------
     path : str or os.PathLike
-        The file.
+        The file: a regular file of at most :data:`MAX_INPUT_BYTES`.
     what : str
         What the file is, for the message ("sweep file").
 
@@ -66,13 +141,8 @@ def read_toml(path, what: str) -> tuple[Path, dict]:
     Raises
     ------
     ValueError
-        If the file cannot be read or is not valid TOML; the message starts with its path.
+        If the file cannot be read, is not a regular file, is too large, is not UTF-8 or
+        not valid TOML, or nests too deeply; the message starts with its path.
     """
     path = Path(path)
-    try:
-        with path.open("rb") as handle:
-            return path, tomllib.load(handle)
-    except OSError as err:
-        raise ValueError(f"{path}: cannot read the {what}: {err.strerror}") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"{path}: not valid TOML: {err}") from None
+    return path, parse_toml(read_input(path, what), path, what)

@@ -625,3 +625,67 @@ def test_fuzz_load_world_text_raises_only_clear_value_errors(tmp_path_factory, c
         load_world(path)
     except ValueError as err:
         assert str(err).startswith(str(path)), str(err)
+
+
+# --- inputs that are not regular files, or too large, are refused before they are read ---
+
+
+def _fifo(tmp_path, name):
+    import os
+
+    path = tmp_path / name
+    os.mkfifo(path)
+    return path
+
+
+@pytest.mark.parametrize("make", ["fifo", "dev-zero", "symlink-to-dev-zero", "folder"])
+def test_world_and_grid_readers_refuse_what_is_not_a_regular_file(tmp_path, make):
+    from formation.world import load_grid_png
+
+    for name, reader, what in (("w.toml", load_world, "world file"),
+                               ("g.png", load_grid_png, "grid image")):  # fmt: skip
+        if make == "fifo":
+            path = _fifo(tmp_path, name)
+        elif make == "dev-zero":
+            path = "/dev/zero"
+        elif make == "symlink-to-dev-zero":
+            path = tmp_path / name
+            path.symlink_to("/dev/zero")
+        else:
+            path = tmp_path / name
+            path.mkdir()
+        named = "must be a .toml file" if reader is load_world and make == "dev-zero" else (
+            f"the {what} must be a regular file")  # fmt: skip
+        with pytest.raises(ValueError, match=named):
+            reader(path)
+        for p in tmp_path.iterdir():
+            p.unlink() if not p.is_dir() or p.is_symlink() else p.rmdir()
+
+
+def test_world_file_larger_than_the_limit_is_refused_by_its_size(tmp_path):
+    from formation._data import MAX_INPUT_BYTES
+
+    path = tmp_path / "huge.toml"
+    with path.open("wb") as handle:
+        handle.truncate(MAX_INPUT_BYTES + 1)  # sparse: nothing is written
+    with pytest.raises(ValueError, match=r"huge.toml: the world file is 67,108,865 bytes"):
+        load_world(path)
+
+
+def test_deeply_nested_toml_is_one_error_naming_the_file(tmp_path):
+    path = tmp_path / "deep.toml"
+    path.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(ValueError, match=r"deep\.toml: the world file nests"):
+        load_world(path)
+
+
+def test_a_grid_image_beyond_the_pixel_limit_is_refused(tmp_path, monkeypatch):
+    from PIL import Image
+
+    from formation.world import grid, load_grid_png
+
+    Image.new("L", (60, 50), 255).save(tmp_path / "g.png")
+    assert load_grid_png(tmp_path / "g.png").occupied.shape == (50, 60)
+    monkeypatch.setattr(grid, "MAX_GRID_PIXELS", 60 * 50 - 1)
+    with pytest.raises(ValueError, match=r"g\.png: the grid image is 60 x 50 pixels"):
+        load_grid_png(tmp_path / "g.png")

@@ -35,6 +35,7 @@ from formation.world.geometry import (
     swept_disc_toi,
 )
 from formation.world.grid import (
+    MAX_GRID_PIXELS,
     GridWorld,
     compare_casters,
     grid_ray_cast,
@@ -55,6 +56,7 @@ __all__ = [
     "DEFAULT_ELLIPSE_SEGMENTS",
     "FIELD_WORLDS",
     "HEADING_JITTER_RAD",
+    "MAX_GRID_PIXELS",
     "MAX_SIZE_PX",
     "START_JITTER_PX",
     "DistanceTable",

@@ -13,13 +13,12 @@ References
 """
 
 import math
-import tomllib
 from pathlib import Path
 
 import numpy as np
 
 from formation import constants, numerics
-from formation._data import data_path
+from formation._data import data_path, read_toml
 from formation.kinematics import follower_start_pose
 from formation.world.geometry import disc_clearance, point_in_obstacle
 from formation.world.grid import supercover
@@ -106,14 +105,7 @@ def load_world(name_or_path) -> World:
                 f"got {name_or_path!r}"
             )
         path = candidate
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML: {exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not UTF-8 text: {exc.reason} at byte {exc.start}") from exc
-    except OSError as exc:
-        raise ValueError(f"{path}: cannot read the file: {exc.strerror or exc}") from exc
+    _, data = read_toml(path, "world file")
     return parse_world(data, source=str(path))
 
 

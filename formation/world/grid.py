@@ -12,17 +12,23 @@ References
    Eurographics 1987, pp. 3-10.
 """
 
+import io
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from formation import constants, numerics
+from formation._data import read_input
 from formation.world.geometry import disc_clearance, point_in_obstacle, ray_cast
 from formation.world.model import World
 
-__all__ = ["GridWorld", "compare_casters", "grid_ray_cast", "load_grid_png", "rasterise",
-           "save_grid_png", "supercover"]  # fmt: skip
+__all__ = ["MAX_GRID_PIXELS", "GridWorld", "compare_casters", "grid_ray_cast",
+           "load_grid_png", "rasterise", "save_grid_png", "supercover"]  # fmt: skip
+
+#: The largest grid image read: 25 million pixels (5000 x 5000, the largest world at 1 px).
+MAX_GRID_PIXELS = 25_000_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -324,11 +330,19 @@ def load_grid_png(path, *, resolution=1.0, threshold=0.5) -> GridWorld:
 
     if not (0 < threshold <= 1):
         raise ValueError(f"`threshold` must be in (0, 1], got {threshold}")
+    data = read_input(path, "grid image")
     try:
-        with Image.open(path) as img:
-            grey = np.asarray(img.convert("L"), dtype=float) / 255.0
-    except (OSError, UnidentifiedImageError) as exc:
-        raise ValueError(f"{path}: cannot read the image: {exc}") from exc
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(io.BytesIO(data)) as img:
+                if img.width * img.height > MAX_GRID_PIXELS:
+                    size = f"{img.width} x {img.height}"
+                    raise ValueError(f"{path}: the grid image is {size} pixels, more than the "
+                                     f"limit of {MAX_GRID_PIXELS:,}")  # fmt: skip
+                grey = np.asarray(img.convert("L"), dtype=float) / 255.0
+    except (OSError, UnidentifiedImageError, Image.DecompressionBombError,
+            Image.DecompressionBombWarning) as exc:  # fmt: skip
+        raise ValueError(f"{path}: cannot read the image: {exc}") from None
     return GridWorld(grey[::-1] < threshold, resolution)
 
 
