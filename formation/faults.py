@@ -19,8 +19,8 @@ step to every run of the batch. What each kind does:
   seen) or vanishes (``mode="disappear"``) at ``start_s``; a failed leader counts as
   ``leader_failed``, a failed follower leaves the rest of the formation to go on.
 
-Every onset is an event (kind ``"fault"``) in :attr:`formation.sim.SimResult.events`, and the
-summary counts the faults that began in each run (``faults_injected``).
+Every onset is an event (kind ``"fault"``) in the ``events`` of :class:`formation.sim.SimResult`,
+and the summary counts the faults that began in each run (``faults_injected``).
 """
 
 import math

@@ -5,8 +5,8 @@ Section 4.2 of [1]_) and in one table (Table 2). These functions turn the words 
 computed from what the simulator recorded (:class:`formation.sim.SimResult`) and the tidy
 tables :mod:`formation.studies.scenario` builds from it: a summary (one row per run,
 :data:`formation.studies.scenario.SUMMARY_COLUMNS`) and an events table
-(:attr:`formation.sim.SimResult.events`). Robot 0 starts as the leader and the others as
-followers (the simulator's convention).
+(the ``events`` of :class:`formation.sim.SimResult`). Robot 0 starts as the leader and the others
+as followers (the simulator's convention).
 
 Per robot (Section 4.2):
 
@@ -529,7 +529,7 @@ def first_collision_time(events, n_runs):
     Parameters
     ----------
     events : pandas.DataFrame
-        Columns ``run``, ``t``, ``kind`` (:attr:`formation.sim.SimResult.events`).
+        Columns ``run``, ``t``, ``kind`` (the ``events`` of :class:`formation.sim.SimResult`).
     n_runs : int
         Number of runs, >= 1 (runs without an event still get a value).
 
@@ -568,7 +568,7 @@ def failure_outcomes(summary, events):
     ----------
     summary : pandas.DataFrame
         One row per run, in run order, with ``run``, ``arrived`` and ``leader_failed``
-        (:meth:`formation.studies.scenario.Scenario.summary`).
+        (:meth:`formation.studies.scenario.ScenarioResult.summary`).
     events : pandas.DataFrame
         The same runs' events, columns ``run``, ``robot``, ``kind``.
 

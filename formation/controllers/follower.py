@@ -275,8 +275,8 @@ class FuzzyFollower(_FollowerBase):
     def masked(self, obs, state, used):
         """Return what ``__call__`` returns, computing the commands of ``used`` robots only.
 
-        The simulator's fast path, as :meth:`FuzzyLeader.masked`: the state for every robot,
-        the commands bit for bit where ``used`` is True, 0 elsewhere.
+        The simulator's fast path, as :meth:`formation.controllers.FuzzyLeader.masked`: the
+        state for every robot, the commands bit for bit where ``used`` is True, 0 elsewhere.
         """
         if not self._rows_ok:
             return self(obs, state)

@@ -240,7 +240,7 @@ class PIDLeader:
     ----------
     gains : PIDGains
         Heading-loop gains (Ziegler-Nichols: see
-        :func:`formation.controllers.heading_loop_model`).
+        :func:`formation.controllers.ziegler_nichols_design`).
     cruise_px_s : float
         Velocity with a clear front, px/s (the fuzzy leaders' open-space cruise, 9.16).
     arbitration : Arbitration

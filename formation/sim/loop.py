@@ -204,11 +204,12 @@ def simulate(
     Robots spawned overlapping are rejected with a ValueError.
 
     *Broad phase.* A table of exact distances to the geometry every 2 px (one per distinct
-    world, built at its first batch and kept on the World, see :func:`set_up_worlds`) bounds
-    each robot's clearance: the value at the nearest node is within 2 / sqrt(2) = 1.42 px of
-    the true one. Only robots whose bound allows a contact this step are cast, and the
-    clearance is recomputed exactly below 20 px. The table decides only what to compute, never
-    a result, except for ``min_clearance_px`` above 20 px, which is the nearest node's value.
+    world, built at its first batch and kept on the World, see
+    :func:`formation.sim.set_up_worlds`) bounds each robot's clearance: the value at the
+    nearest node is within 2 / sqrt(2) = 1.42 px of the true one. Only robots whose bound
+    allows a contact this step are cast, and the clearance is recomputed exactly below 20 px.
+    The table decides only what to compute, never a result, except for ``min_clearance_px``
+    above 20 px, which is the nearest node's value.
 
     *Sensing* searches segments and circles in float32 (coordinates relative to the area's
     centre), the boundary in float64: readings are within about 1e-4 px of the exact caster

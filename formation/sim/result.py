@@ -151,7 +151,7 @@ class SimResult:
               ``robot_collisions``: those that crashed into another robot;
             - ``min_clearance_px``: smallest gap between a present robot's rim and the world
               over the run (exact below 20 px, within 1.5 px above: see Notes of
-              :func:`simulate`), 0 at a contact;
+              :func:`formation.sim.simulate`), 0 at a contact;
             - ``min_robot_gap_px``: smallest rim-to-rim gap between present robots, NaN with
               one robot;
             - ``formation_rmse_px``: root mean square over samples and followers of the

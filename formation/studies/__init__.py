@@ -1,9 +1,9 @@
 """Studies: scenarios, the Monte Carlo engine, and the book's studies built on them.
 
-Rooms: :mod:`~formation.studies.scenario` (:class:`Scenario`, the one description of what to
-run, and running it), :mod:`~formation.studies.sweep` (the one Monte Carlo engine: cells,
-batches, executors, resumable sweeps), :mod:`~formation.studies.robustness` (grids of paired
-runs and the paper's claims as tests), :mod:`~formation.studies.table2` (Table 2),
+Rooms: :mod:`~formation.studies.scenario` (:class:`~formation.studies.scenario.Scenario`, the one
+description of what to run, and running it), :mod:`~formation.studies.sweep` (the one Monte
+Carlo engine: cells, batches, executors, resumable sweeps), :mod:`~formation.studies.robustness`
+(grids of paired runs and the paper's claims as tests), :mod:`~formation.studies.table2` (Table 2),
 :mod:`~formation.studies.stored` (stored grids, re-checked), :mod:`~formation.studies.bench`
 (speed), :mod:`~formation.studies.limits` (the limits chapter's tables) and
 :mod:`~formation.studies.formations` (formations of several robots). Each is imported when

@@ -170,7 +170,7 @@ def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor
     -------
     pandas.DataFrame
         One row per run: :data:`GRID_COLUMNS` (``pair`` is ``"leader/follower"``) followed
-        by the columns of :meth:`formation.studies.scenario.Scenario.summary` (``env`` is the
+        by the columns of :meth:`formation.studies.scenario.ScenarioResult.summary` (``env`` is the
         world's name without the ``~jitter`` suffix); rows by world, then pair, then
         ``fou_scale``, then condition, then run.
 

@@ -166,8 +166,8 @@ class Scenario:
     sensor_noise : float
         Standard deviation of the range readings' Gaussian noise, px, >= 0.
     sensor_dropout : float
-        Probability that a range reading is dropped, in [0, 1]
-        (:attr:`formation.sensors.SensorModel.dropout_prob`).
+        Probability that a range reading is dropped, in [0, 1] (``dropout_prob`` of
+        :class:`formation.sensors.SensorModel`).
     actuator_noise : float
         Relative standard deviation of the actuators' noise, >= 0.
     leader_fails_at : float or None
@@ -751,7 +751,7 @@ def run_table(summary, robots) -> pd.DataFrame:
         Run summaries (:meth:`ScenarioResult.summary` or :func:`run_batch`), possibly concatenated
         from several scenarios.
     robots : pandas.DataFrame
-        The matching per-robot rows (:meth:`Scenario.robot_summary` or :func:`run_batch`),
+        The matching per-robot rows (:meth:`ScenarioResult.robot_summary` or :func:`run_batch`),
         one leader and one follower per run.
 
     Returns
@@ -970,8 +970,8 @@ def run_events(scenario, run=0) -> pd.DataFrame:
     pandas.DataFrame
         One row per event, in time order: ``t`` (s), ``robot`` named by its role at the start
         (``"leader"``, ``"follower"``; ``"follower 1"``, ... with several followers; ``"-"``
-        for the run's end), ``kind`` and ``detail`` as in
-        :attr:`formation.sim.SimResult.events`.
+        for the run's end), ``kind`` and ``detail`` as in the
+        ``events`` of :class:`formation.sim.SimResult`.
 
     Raises
     ------

@@ -211,7 +211,7 @@ def run_cells(batches, *, executor=None, progress=False, desc="runs") -> list[li
     batches : sequence of sequence of Cell
         Each batch is one :func:`simulate_cells` call.
     executor : concurrent.futures.Executor, optional
-        Where the batches run (:func:`formation.studies._execution.process_pool`, a Dask
+        Where the batches run (:func:`~formation.studies.robustness.process_pool`, a Dask
         cluster's executor...); in this process when omitted. The tables are the same, bit
         for bit, wherever they ran.
     progress : bool

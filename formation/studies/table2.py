@@ -94,7 +94,7 @@ def table2_runs(summary, events):
     summary : pandas.DataFrame
         One row per run, in run order: ``run``, ``env``, ``leader``, ``seed``, ``arrived``,
         ``collisions``, ``data_total``, ``time_to_target_s``, ``takeover_time_s``
-        (:meth:`formation.studies.scenario.Scenario.summary`).
+        (:meth:`formation.studies.scenario.ScenarioResult.summary`).
     events : pandas.DataFrame
         The same runs' events (columns ``run``, ``t``, ``kind``).
 

@@ -6,7 +6,7 @@ float32 fast), continuous collision of discs (:func:`swept_disc_toi`, :func:`dis
 clearance and distance (:func:`disc_clearance`, :func:`distance_to_geometry` and the per-world
 :class:`DistanceTable` the simulator uses as its broad phase), and point tests
 (:func:`point_in_obstacle`). Every function is vectorised over leading axes of rays or points.
-The compiled kernels behind the fast paths live in :mod:`formation.world._kernel`; each has a
+The compiled kernels behind the fast paths live in :mod:`formation.world.kernels`; each has a
 numpy twin here it is tested against bit for bit.
 
 References
@@ -153,7 +153,7 @@ def disc_clearance(world: World, xy, *, radius=constants.ROBOT_RADIUS_PX):
 
 @dataclass(frozen=True, eq=False)
 class KernelGeometry:
-    """Geometry arrays for :func:`formation.world._kernel.sense` (``W`` worlds: 1 or R).
+    """Geometry arrays for :func:`formation.world.kernels.sense` (``W`` worlds: 1 or R).
 
     ``ox, oy`` (W,) the area's centre; ``box`` (4, W) float64 ``xmin, xmax, ymin, ymax``;
     ``seg`` (5, S, W) float32 ``ax, ay, ex, ey, cross(a, e)`` and ``circ`` (3, C, W) float32
@@ -227,7 +227,7 @@ class Geometry:
     @cached_property
     def kernel(self):
         """:attr:`fast`'s arrays packed for the compiled sensing kernel
-        (:func:`formation.world._kernel.sense`): contiguous, worlds last."""
+        (:func:`formation.world.kernels.sense`): contiguous, worlds last."""
         ox, oy, ax, ay, ex, ey, axe, cx, cy, cr = self.fast
         flat = lambda a: a.reshape(a.shape[0], a.shape[-1])  # noqa: E731  (P, 1, Rw) -> (P, Rw)
         return KernelGeometry(
@@ -240,7 +240,7 @@ class Geometry:
 
     @cached_property
     def planar(self):
-        """The terms as contiguous arrays for :func:`formation.world._kernel.distance`: the
+        """The terms as contiguous arrays for :func:`formation.world.kernels.distance`: the
         box ``xmin, xmax, ymin, ymax`` (W,), then ``ax, ay, ex, ey, cx, cy, cr`` (P, W)."""
         box = (np.ascontiguousarray(b.reshape(-1)) for b in (self.xmin, self.xmax, self.ymin,
                                                               self.ymax))  # fmt: skip
@@ -541,7 +541,7 @@ def distance_to_geometry(g: Geometry, px, py, cols=None):
     """Unsigned distance (m, R) from points inside the area to the nearest geometry.
 
     Points of shape (1, M) with the geometry's primitives (P, 1, W), W 1 or M (the
-    simulator's calls), go to the compiled :func:`formation.world._kernel.distance`, bit for
+    simulator's calls), go to the compiled :func:`formation.world.kernels.distance`, bit for
     bit :func:`distance_to_geometry_reference`; any other shape to
     :func:`distance_to_geometry_reference`. With ``cols``
     (M,), point ``j`` is measured in the geometry's world ``cols[j]`` (as
@@ -631,8 +631,8 @@ class DistanceTable:
 def set_up_worlds(worlds) -> None:
     """Compute each world's simulation set-up now and keep it on the world.
 
-    :func:`simulate` builds a table of distances for every distinct world it meets (0.3 s for
-    the oval world's 196 segments) and keeps it on the (immutable) World
+    :func:`formation.sim.simulate` builds a table of distances for every distinct world it meets
+    (0.3 s for the oval world's 196 segments) and keeps it on the (immutable) World
     (:meth:`formation.world.World.derived`), so later batches reuse it. Worlds sent to other
     processes carry what they hold when pickled: calling this first makes a pool's workers
     reuse one set-up instead of each building its own.

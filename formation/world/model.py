@@ -87,8 +87,8 @@ class World:
 
     Notes
     -----
-    No validation happens here beyond shapes; :func:`parse_world` validates a file's content.
-    Arrays are stored read-only.
+    No validation happens here beyond shapes; :func:`formation.world.files.parse_world`
+    validates a file's content. Arrays are stored read-only.
 
     Examples
     --------
