@@ -25,6 +25,7 @@ PX_PER_CM: float = 1.8
 
 #: The walls bound a 500 x 450 pixel area (Section 4).
 WORLD_WIDTH_PX: float = 500.0
+#: The area's height (Section 4).
 WORLD_HEIGHT_PX: float = 450.0
 
 #: Range sensors read at most 300 px; "nothing nearer" reads 300 (Section 4).
@@ -36,21 +37,25 @@ SENSOR_SPACING_RAD: float = math.radians(30.0)
 #: The robot is a circle of 35 px diameter, "or 25 cm" (Section 4; 35 px / 1.8 is 19.4 cm,
 #: the paper's 25 cm does not follow from its own scale, see "Assumptions and errata").
 ROBOT_DIAMETER_PX: float = 35.0
+#: Half the robot's diameter.
 ROBOT_RADIUS_PX: float = ROBOT_DIAMETER_PX / 2.0
 
 #: Initial robot position and heading (Section 4.1): (100, 300) px, 0 degrees.
 START_XY_PX: tuple[float, float] = (100.0, 300.0)
+#: Initial robot heading (Section 4.1): 0 degrees, along +x.
 START_HEADING_RAD: float = 0.0
 
 #: Fuzzy output domains (Section 3): velocity 0-400 rpm, steering -180..180 degrees.
 VELOCITY_DOMAIN_RPM: tuple[float, float] = (0.0, 400.0)
+#: Fuzzy steering output domain (Section 3): -180..180 degrees.
 STEERING_DOMAIN_DEG: tuple[float, float] = (-180.0, 180.0)
 
 #: Fuzzy input domain: a range reading in pixels, 0 to the sensor's maximum.
 RANGE_DOMAIN_PX: tuple[float, float] = (0.0, SENSOR_MAX_RANGE_PX)
 
-#: Reference (cruising) velocities the paper reports (Section 3), px/s.
+#: Reference (cruising) velocity of the IT2 controller the paper reports (Section 3), px/s.
 REFERENCE_VELOCITY_IT2_PX_S: float = 9.16
+#: Reference (cruising) velocity of the type-1 controller the paper reports (Section 3), px/s.
 REFERENCE_VELOCITY_T1_PX_S: float = 8.99
 
 #: "The number of data recorded is 300 data" (Section 4.1).

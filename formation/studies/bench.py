@@ -140,7 +140,7 @@ def _world(world):
 
 def time_simulation(world, *, leader, follower, supervisor=None, n_runs, config=None,
                     n_followers=1, batched=True, repeats=1) -> Timing:  # fmt: skip
-    """Time :func:`formation.sim.simulate` on ``n_runs`` runs (seeds ``0 .. n_runs - 1``).
+    """Time :func:`formation.sim.simulate` on ``n_runs`` runs (seeds 0 to ``n_runs - 1``).
 
     Parameters
     ----------

@@ -33,6 +33,7 @@ __all__ = ["DEFAULT_ELLIPSE_SEGMENTS", "FIELD_WORLDS", "MAX_SIZE_PX", "WorldChec
 #: polygon departs from an ellipse of semi-axis 80 px by at most 80 (1 - cos(pi/32)) = 0.39 px.
 DEFAULT_ELLIPSE_SEGMENTS = 32
 
+#: The largest width or height a world file may give, px (:func:`parse_world` refuses more).
 MAX_SIZE_PX = 5000.0
 
 #: Cells of the grid on which :func:`parse_world` checks that the target can be reached.

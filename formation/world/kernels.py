@@ -91,7 +91,9 @@ def sense(px, py, cos_th, sin_th, present, ray_cos, ray_sin, beam_rays, radius, 
           ox, oy, box, seg, circ, out):  # fmt: skip
     """Fill ``out`` (N, B, R) with the readings of N robots in R runs.
 
-    Parameters (runs last, as in :func:`formation.sensors.cast_ranges`)
+    Every array puts runs last, as in :func:`formation.sensors.cast_ranges`.
+
+    Parameters
     ----------
     px, py, cos_th, sin_th : (N, R) float64
         Robot centres and the cos and sin of their headings.
