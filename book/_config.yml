@@ -39,9 +39,33 @@ launch_buttons:
 sphinx:
   local_extensions:
     offline_assets: _ext        # drops thebe's CDN script, fails the build on any CDN address
+    api_docs: _ext              # the API pages: references, numbered references, summaries
   extra_extensions:
     - sphinx-mathjax-offline   # serves MathJax 3 from the PyPI package, no CDN
+    # The API reference (book/api/): autodoc reads the docstrings, napoleon their numpy style,
+    # autosummary draws each page's table of names. All three ship with Sphinx.
+    - sphinx.ext.autodoc
+    - sphinx.ext.autosummary
+    - sphinx.ext.napoleon
   config:
     html_show_copyright: false
     nb_merge_streams: true
     suppress_warnings: ["mystnb.unknown_mime_type"]
+    autosummary_generate: false      # tables only: the pages document the members themselves
+    autodoc_member_order: bysource
+    autodoc_typehints: none          # the numpy docstrings give every type
+    autodoc_preserve_defaults: true  # defaults as the source writes them: sensor=SensorModel()
+    add_module_names: false          # signatures read `simulate(...)`, the page says where
+    toc_object_entries_show_parents: hide
+    napoleon_google_docstring: false
+    napoleon_numpy_docstring: true
+    # Types stay text, as written ("(N, 3) array_like", "ndarray, shape (T + 1, runs)"): as
+    # cross-references each word would be a target, and numpy's and pandas' have no inventory
+    # offline. An Attributes section reads like Parameters, for the same reason (napoleon would
+    # make each attribute a directive whose type must parse as Python).
+    napoleon_use_param: false
+    napoleon_use_rtype: false
+    napoleon_custom_sections: [["Attributes", "params_style"]]
+    # Offline there is no intersphinx: references to other libraries show as code, unlinked.
+    nitpick_ignore_regex:
+      - ["py:.*", "(numpy|scipy|pandas|matplotlib|concurrent|numba|control)([.].*)?"]
