@@ -22,3 +22,20 @@ parts:
     chapters:
       - file: book/scorecard
       - file: book/errata
+  - caption: API reference
+    chapters:
+      - file: book/api/formation
+      - file: book/api/constants
+      - file: book/api/numerics
+      - file: book/api/stats
+      - file: book/api/faults
+      - file: book/api/kinematics
+      - file: book/api/fuzzy
+      - file: book/api/world
+      - file: book/api/sensors
+      - file: book/api/sim
+      - file: book/api/controllers
+      - file: book/api/metrics
+      - file: book/api/studies
+      - file: book/api/plotting
+      - file: book/api/cli
