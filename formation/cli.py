@@ -30,7 +30,7 @@ from pathlib import Path
 from formation._version import __version__
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.fuzzy import RULE_READINGS
-from formation.sim.config import SHAPES, check_batch
+from formation.sim.config import SEED_LIMIT, SHAPES, check_batch
 
 __all__ = ["build_parser", "main", "run_in_process"]
 
@@ -59,10 +59,6 @@ def _positive_int(text):
 
 def _non_negative_int(text):
     return _integer(text, minimum=0, what="a non-negative integer")
-
-
-#: Seeds are 63-bit (the summary's ``seed`` column is an int64).
-SEED_LIMIT = 2**63
 
 
 def _seed(text):

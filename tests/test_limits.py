@@ -30,3 +30,18 @@ def test_survived_faults_table_is_sound_and_counts_each_fault():
     assert t.leader_failed[t.scenario.str.startswith("leader fails")].all()
     assert np.isnan(t.takeover_time_s[0])
     assert len(FAULT_KINDS) == 5
+
+
+def test_every_bound_names_a_constant_that_exists_and_states_its_value():
+    import importlib
+
+    from formation.studies.limits import bounds
+
+    table = bounds()
+    assert len(table) >= 7 and table.constant.is_unique
+    for constant, limit in zip(table.constant, table.limit, strict=True):
+        module, name = constant.rsplit(".", 1)
+        value = getattr(importlib.import_module(module), name)
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            shown = {2**63: "2**63", 64 * 2**20: "64 MiB"}.get(value, f"{value:,.0f}")
+            assert shown in limit, (constant, limit)

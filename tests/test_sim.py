@@ -625,7 +625,7 @@ def test_check_batch_refuses_what_exceeds_the_limit_and_says_it():
 def test_simulate_refuses_a_batch_beyond_memory_before_allocating(monkeypatch):
     from formation.sim import config as sim_config
 
-    monkeypatch.setattr(sim_config, "_memory_limit", lambda: 2**20)  # 1 MiB
+    monkeypatch.setattr(sim_config, "memory_limit", lambda: 2**20)  # 1 MiB
     with pytest.raises(ValueError, match="`seeds`: a batch of 300 runs"):
         simulate(load_world("open"), leader=ConstantController(9.0, 0.0),
                  follower=ConstantController(9.0, 0.0), seeds=range(300))  # fmt: skip

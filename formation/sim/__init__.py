@@ -15,12 +15,14 @@ References
 from formation.sim.config import (
     MAX_ACTUATOR_NOISE,
     MAX_STEPS,
+    SEED_LIMIT,
     SHAPES,
     Formation,
     SimConfig,
     batch_bytes,
     check_batch,
     formation_shape,
+    memory_limit,
     shape_layout,
 )
 from formation.sim.loop import simulate
@@ -31,6 +33,7 @@ from formation.world.geometry import set_up_worlds
 __all__ = [
     "MAX_ACTUATOR_NOISE",
     "MAX_STEPS",
+    "SEED_LIMIT",
     "SHAPES",
     "ConstantController",
     "Formation",
@@ -42,6 +45,7 @@ __all__ = [
     "batch_bytes",
     "check_batch",
     "formation_shape",
+    "memory_limit",
     "set_up_worlds",
     "shape_layout",
     "simulate",

@@ -43,10 +43,23 @@ from formation.faults import Fault
 from formation.kinematics import follower_start_pose
 from formation.sensors import SensorModel
 
-__all__ = ["MAX_ACTUATOR_NOISE", "MAX_STEPS", "SHAPES", "V_HALF_ANGLE_RAD", "Formation",
-           "SimConfig", "batch_bytes", "check_batch", "formation_shape",
-           "shape_layout"]  # fmt: skip
+__all__ = [
+    "MAX_ACTUATOR_NOISE",
+    "MAX_STEPS",
+    "SEED_LIMIT",
+    "SHAPES",
+    "V_HALF_ANGLE_RAD",
+    "Formation",
+    "SimConfig",
+    "batch_bytes",
+    "check_batch",
+    "formation_shape",
+    "memory_limit",
+    "shape_layout",
+]  # fmt: skip
 
+#: Seeds are below 2**63 (the summaries' ``seed`` column is an int64).
+SEED_LIMIT = 2**63
 #: The most control periods a run may have (``t_max / dt``): 11.6 days at the paper's 0.1 s.
 MAX_STEPS = 10_000_000
 #: The largest relative actuator noise (sigma of the multiplicative error): 1000 %.
@@ -217,7 +230,7 @@ def batch_bytes(n_runs, n_robots, n_steps, *, record) -> int:
     return live + (n_runs * n_robots * n_steps * _BYTES_PER_ROBOT_STEP if record else 0)
 
 
-def _memory_limit() -> int:
+def memory_limit() -> int:
     """Half of this machine's physical memory, bytes (16 GiB where it cannot be read)."""
     try:
         return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
@@ -251,7 +264,7 @@ def check_batch(n_runs, n_robots, n_steps, *, record, limit=None):
     `seeds`: a batch of 1,099,511,627,776 runs of 2 robots needs
     """
     which = " (half the physical memory)" if limit is None else ""
-    limit = _memory_limit() if limit is None else limit
+    limit = memory_limit() if limit is None else limit
     need = batch_bytes(n_runs, n_robots, n_steps, record=record)
     if need > limit:
         kept = f", {n_steps:,} steps recorded" if record else ""

@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from formation import constants, fuzzy, kinematics, sensors, sim, world
+from formation._data import MAX_INPUT_BYTES
 from formation.faults import Fault
 from formation.sim import SimConfig
 from formation.studies.scenario import run_scenario
@@ -28,6 +29,7 @@ from formation.world import disc_clearance, load_world
 
 __all__ = [
     "EMULATED_CPUS",
+    "bounds",
     "cpu_emulations",
     "nudged_starts",
     "refused_inputs",
@@ -104,7 +106,23 @@ def _catalogue():
          lambda: sim.SimConfig(faults=("sensor-nan",))),
         ("faults", "saturation level above 1", "`level`",
          lambda: Fault("actuator-saturation", robot=0, level=1.5)),
+        ("bounds", "a run of 1e300 s", "`t_max`", lambda: sim.SimConfig(t_max=1e300)),
+        ("bounds", "a control period of 1e-300 s", "`dt`", lambda: sim.SimConfig(dt=1e-300)),
+        ("bounds", "actuator noise 1e308", "`actuator_noise`",
+         lambda: sim.SimConfig(actuator_noise=1e308)),
+        ("bounds", "2**40 runs in one batch", "`seeds`",
+         lambda: run_scenario("open", leader="it2", follower="it2", seeds=range(2**40),
+                              record=False)),
+        ("bounds", "a seed of 2**64", "`seeds`",
+         lambda: run_scenario("open", leader="it2", follower="it2", seeds=[2**64])),
+        ("bounds", "a world 3e7 px wide", "`size_px[0]`", lambda: parse(size_px=[3e7, 10])),
+        ("input files", "/dev/zero as a world file", "the world file must be a regular file",
+         lambda: _load_link("/dev/zero")),
+        ("input files", "TOML nested 5,000 deep", "broken.toml: the world file nests",
+         lambda: _load_text("a = " + "[" * 5000 + "]" * 5000)),
         ("command line", "--runs 0", "--runs", lambda: _cli(["--runs", "0"])),
+        ("command line", "--t-max 1e300", "--t-max", lambda: _cli(["--t-max", "1e300"])),
+        ("command line", "--seed 2**64", "--seed", lambda: _cli(["--seed", str(2**64)])),
         ("command line", "--sensor-noise nan", "--sensor-noise",
          lambda: _cli(["--sensor-noise", "nan"])),
         ("command line", "unknown environment", "--env", lambda: _cli(["--env", "moon"])),
@@ -118,6 +136,48 @@ def _load_text(text):
         path = Path(folder) / "broken.toml"
         path.write_text(text)
         return load_world(path)
+
+
+def _load_link(target):
+    """Load an environment file that is a symbolic link to ``target``."""
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "link.toml"
+        path.symlink_to(target)
+        return load_world(path)
+
+
+def bounds() -> pd.DataFrame:
+    """Tabulate the limits the package puts on its inputs, from the constants that set them.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per bound: ``input``, ``limit`` (as the refusal states it) and ``constant``
+        (the name that sets it).
+
+    Examples
+    --------
+    >>> t = bounds()
+    >>> t.loc[t.constant == "formation.sim.MAX_STEPS", "limit"].item()
+    '10,000,000 control periods (t_max / dt)'
+    """
+    rows = [
+        ("a world's width or height", f"{world.MAX_SIZE_PX:,.0f} px",
+         "formation.world.MAX_SIZE_PX"),
+        ("a run's length", f"{sim.MAX_STEPS:,} control periods (t_max / dt)",
+         "formation.sim.MAX_STEPS"),
+        ("actuator noise", f"{sim.MAX_ACTUATOR_NOISE:g} (relative sigma)",
+         "formation.sim.MAX_ACTUATOR_NOISE"),
+        ("a batch's memory (runs x robots, x steps when recorded)",
+         f"half the physical memory ({sim.memory_limit() / 2**30:.0f} GiB here)",
+         "formation.sim.check_batch"),
+        ("a seed", f"below 2**63 ({sim.SEED_LIMIT - 1:,} at most)", "formation.sim.SEED_LIMIT"),
+        ("an input file (world, sweep, grid, PNG)",
+         f"a regular file of at most {MAX_INPUT_BYTES // 2**20} MiB",
+         "formation._data.MAX_INPUT_BYTES"),
+        ("a grid image", f"{world.MAX_GRID_PIXELS:,} pixels", "formation.world.MAX_GRID_PIXELS"),
+    ]  # fmt: skip
+    return pd.DataFrame(rows, columns=["input", "limit", "constant"])
 
 
 class _CommandLineError(ValueError):
