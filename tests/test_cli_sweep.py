@@ -214,3 +214,38 @@ def test_bad_sweep_arguments_exit_two_with_one_line(tmp_path, args, named, capsy
     assert len(lines) == 1 and named in lines[0], err
     assert not (tmp_path / "o").exists()
     assert [p.name for p in (tmp_path / "other").iterdir()] == ["sweep.json"]
+
+
+def test_a_resume_after_a_world_file_changed_is_refused_naming_the_file(tmp_path, capsys):
+    world = tmp_path / "w.toml"
+    world.write_text((Path(__file__).resolve().parents[1] / "data" / "environments"
+                      / "open.toml").read_text())  # fmt: skip
+    config = tmp_path / "s.toml"
+    config.write_text(SWEEP.replace('env = "open"', f'env = "{world}"'))
+    out = tmp_path / "out"
+    code, _, err = _main(capsys, "sweep", config, "--out", out, "--max-chunks", "1",
+                         "--workers", "1", "--no-progress")  # fmt: skip
+    assert code == 0, err
+    before = _files(out)
+    world.write_text(world.read_text().replace("x = 420", "x = 405"))  # the target moves 15 px
+    code, _, err = _main(capsys, "sweep", config, "--out", out, "--workers", "1",
+                         "--no-progress")  # fmt: skip
+    line = err.strip()
+    assert code == 2 and len(line.splitlines()) == 1, line
+    assert f"the content of world file {world}" in line and "--out" in line, line
+    assert _files(out) == before  # nothing mixed in
+
+
+def test_chunk_keys_cover_the_content_of_the_inputs(tmp_path):
+    world = tmp_path / "w.toml"
+    text = (
+        Path(__file__).resolve().parents[1] / "data" / "environments" / "open.toml"
+    ).read_text()
+    world.write_text(text)
+    config = tmp_path / "s.toml"
+    config.write_text(SWEEP.replace('env = "open"', f'env = "{world}"'))
+    keys = [c.key for c in load_sweep(config).chunks()]
+    world.write_text(text.replace("x = 420", "x = 405"))
+    assert not set(keys) & {c.key for c in load_sweep(config).chunks()}
+    world.write_text(text)
+    assert [c.key for c in load_sweep(config).chunks()] == keys

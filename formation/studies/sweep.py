@@ -36,8 +36,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from formation._data import read_toml
+from formation._data import read_input, read_toml
 from formation._version import __version__
+from formation.fuzzy.paper import PARAMETERS_PATH
 from formation.studies._execution import (
     InProcessExecutor,
     process_pool,
@@ -50,6 +51,7 @@ from formation.studies.scenario import (
     Scenario,
     check_scenario_field,
 )
+from formation.world import World, environments_dir
 
 __all__ = [
     "CONFIG_COLUMNS",
@@ -68,6 +70,7 @@ __all__ = [
     "run_chunk",
     "run_sweep",
     "simulate_cells",
+    "sweep_inputs",
 ]
 
 #: The sweep files' and tables' name for a scenario, kept for one release.
@@ -253,6 +256,9 @@ class Chunk:
         The seeds, one run each.
     first_run : int
         The sweep's run number of the first seed; the others follow.
+    inputs : str
+        A digest of the content of the files the sweep reads (:func:`sweep_inputs`), so that
+        a chunk made from other files has another key; empty for none.
 
     Examples
     --------
@@ -267,11 +273,51 @@ class Chunk:
     config: Scenario
     seeds: tuple[int, ...]
     first_run: int
+    inputs: str = ""
 
     @property
     def key(self) -> str:
-        """A stable hash of the configuration and the seeds (16 hex digits)."""
-        return _digest({"config": self.config.as_dict(), "seeds": list(self.seeds)})
+        """A stable hash of the configuration, the seeds and the inputs (16 hex digits)."""
+        return _digest({"config": self.config.as_dict(), "seeds": list(self.seeds),
+                        "inputs": self.inputs})  # fmt: skip
+
+
+def sweep_inputs(configs) -> dict[str, str]:
+    """Return the SHA-256 of every file a sweep's configurations read, by what it is.
+
+    Parameters
+    ----------
+    configs : iterable of Scenario
+        The configurations.
+
+    Returns
+    -------
+    dict
+        ``"world NAME"`` (a world of ``data/environments``) or ``"world file PATH"`` to the
+        file's SHA-256, and ``"fuzzy parameters"`` for the paper's controller parameters.
+
+    Raises
+    ------
+    ValueError
+        If a file cannot be read (see :func:`formation._data.read_input`).
+
+    Examples
+    --------
+    >>> from formation.studies.scenario import Scenario
+    >>> sorted(sweep_inputs([Scenario(env="open", leader="it2", follower="it2")]))
+    ['fuzzy parameters', 'world open']
+    """
+    files = {"fuzzy parameters": PARAMETERS_PATH}
+    for config in configs:
+        env = config.env
+        if isinstance(env, World):
+            continue
+        if str(env).endswith(".toml"):
+            files[f"world file {env}"] = Path(env)
+        else:
+            files[f"world {env}"] = environments_dir() / f"{env}.toml"
+    return {label: hashlib.sha256(read_input(path, label)).hexdigest()
+            for label, path in sorted(files.items())}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -342,11 +388,12 @@ class Sweep:
     def chunks(self) -> tuple[Chunk, ...]:
         """Return the chunks in order: configuration by configuration, seeds in order."""
         out, size, n = [], self.chunk_size, len(self.seeds)
+        inputs = _digest(sweep_inputs(self.configs))
         for i, config in enumerate(self.configs):
             for start in range(0, n, size):
                 out.append(Chunk(index=len(out), config_index=i, config=config,
                                  seeds=self.seeds[start:start + size],
-                                 first_run=i * n + start))  # fmt: skip
+                                 first_run=i * n + start, inputs=inputs))  # fmt: skip
         return tuple(out)
 
     def check(self) -> None:
@@ -365,13 +412,15 @@ class Sweep:
                 raise ValueError(f"configuration {i + 1} ({config.env}): {err}") from None
 
     def spec(self) -> dict:
-        """Return what identifies the sweep (and the package version), JSON-ready."""
+        """Return what identifies the sweep, JSON-ready: its fields, the package version and
+        the content of every file it reads (:func:`sweep_inputs`)."""
         return {
             "formation": __version__,
             "name": self.name,
             "chunk_size": self.chunk_size,
             "seeds": list(self.seeds),
             "configs": [c.as_dict() for c in self.configs],
+            "inputs": sweep_inputs(self.configs),
         }
 
 
@@ -593,7 +642,15 @@ def _prepare(sweep, directory) -> None:
         except (OSError, ValueError) as err:
             raise SweepDirectoryError(f"`directory` {str(directory)!r}: unreadable sweep.json "
                                       f"({err})") from None  # fmt: skip
-        diff = _differences(old if isinstance(old, dict) else {}, sweep.spec())
+        old = old if isinstance(old, dict) else {}
+        diff = _differences(old, sweep.spec())
+        if "inputs" in diff:  # name the files that changed
+            before = old.get("inputs") if isinstance(old.get("inputs"), dict) else {}
+            changed = _differences(before, sweep.spec()["inputs"])
+            diff[diff.index("inputs")] = f"the content of {', '.join(changed)}"
+        if "formation" in diff:
+            diff[diff.index("formation")] = (f"the package version ({old.get('formation')} then, "
+                                             f"{__version__} now)")  # fmt: skip
         if diff:
             raise SweepDirectoryError(
                 f"`directory` {str(directory)!r} holds another sweep: its sweep.json differs "
