@@ -249,3 +249,16 @@ def test_chunk_keys_cover_the_content_of_the_inputs(tmp_path):
     assert not set(keys) & {c.key for c in load_sweep(config).chunks()}
     world.write_text(text)
     assert [c.key for c in load_sweep(config).chunks()] == keys
+
+
+def test_a_sweep_whose_formation_does_not_fit_its_world_is_refused_before_any_run(
+        tmp_path, capsys):  # fmt: skip
+    config = tmp_path / "s.toml"
+    config.write_text(SWEEP.replace('follower = "it2"', 'follower = "it2"\nn_followers = 2'))
+    out = tmp_path / "out"
+    code, _, err = _main(capsys, "sweep", config, "--out", out, "--workers", "1",
+                         "--no-progress")  # fmt: skip
+    line = err.strip()
+    assert code == 2 and len(line.splitlines()) == 1 and "Traceback" not in err, err
+    assert "configuration 1 (open)" in line and "`start_poses`" in line, line
+    assert not out.exists()  # nothing was prepared or run

@@ -638,3 +638,19 @@ def test_seeds_beyond_63_bits_or_not_integers_are_refused_without_a_numpy_repr(s
         simulate(load_world("open"), leader=ConstantController(9.0, 0.0),
                  follower=ConstantController(9.0, 0.0), seeds=seeds)  # fmt: skip
     assert "array(" not in str(err.value) and len(str(err.value)) < 120
+
+
+def test_check_start_poses_is_what_simulate_refuses():
+    from formation.sim import check_start_poses
+
+    w = load_world("open")
+    good = [[[100.0, 300.0, 0.0], [30.0, 300.0, 0.0]]]
+    check_start_poses([w], good, radius=17.5)
+    for bad, named in (([[[100.0, 300.0, 0.0], [110.0, 300.0, 0.0]]], "robots 0 and 1 overlap"),
+                       ([[[100.0, 300.0, 0.0], [-40.0, 300.0, 0.0]]], "robot 1 at")):  # fmt: skip
+        with pytest.raises(ValueError, match=named) as direct:
+            check_start_poses([w], bad, radius=17.5)
+        with pytest.raises(ValueError) as via_simulate:
+            simulate(w, leader=ConstantController(9.0, 0.0), follower=ConstantController(9.0, 0.0),
+                     seeds=[0], start_poses=bad[0])  # fmt: skip
+        assert str(direct.value) == str(via_simulate.value)

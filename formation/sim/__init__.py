@@ -25,7 +25,7 @@ from formation.sim.config import (
     memory_limit,
     shape_layout,
 )
-from formation.sim.loop import simulate
+from formation.sim.loop import check_start_poses, simulate
 from formation.sim.protocol import ConstantController, GoToTarget, Observation, Role
 from formation.sim.result import SimResult
 from formation.world.geometry import set_up_worlds
@@ -44,6 +44,7 @@ __all__ = [
     "SimResult",
     "batch_bytes",
     "check_batch",
+    "check_start_poses",
     "formation_shape",
     "memory_limit",
     "set_up_worlds",

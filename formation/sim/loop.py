@@ -47,7 +47,7 @@ from formation.world.geometry import (
 )
 from formation.world.model import World
 
-__all__ = ["simulate"]
+__all__ = ["check_start_poses", "simulate"]
 
 #: A robot that stops at a contact point is set back this far along its path, px, so that
 #: round-off never leaves it inside geometry.
@@ -109,6 +109,57 @@ def _checked_seeds(seeds):
         raise ValueError(f"`seeds` must be non-negative integers below 2**63, got {shown}"
                          f"{' ...' if np.size(seeds) > 4 else ''}")  # fmt: skip
     return [int(s) for s in arr]
+
+
+def check_start_poses(worlds, poses, *, radius):
+    """Refuse start poses that put a robot's disc in the world's geometry or on another robot.
+
+    Parameters
+    ----------
+    worlds : sequence of World
+        One world per run.
+    poses : (R, N, 3) array_like
+        Start poses of ``N`` robots in each of ``R`` runs.
+    radius : float
+        The robots' radius, px.
+
+    Raises
+    ------
+    ValueError
+        Naming ``start_poses``, the run and the robot(s), and the gap or the distance.
+
+    Examples
+    --------
+    >>> from formation.world import load_world
+    >>> w = load_world("open")
+    >>> check_start_poses([w], [[[100.0, 300.0, 0.0], [30.0, 300.0, 0.0]]], radius=17.5)
+    >>> try:
+    ...     check_start_poses([w], [[[100.0, 300.0, 0.0], [110.0, 300.0, 0.0]]], radius=17.5)
+    ... except ValueError as err:
+    ...     print(err)
+    `start_poses`: run 0 robots 0 and 1 overlap (centres 10 px apart, need 35.0 px)
+    """
+    pose = np.asarray(poses, dtype=float)
+    n_runs, n_robots = pose.shape[:2]
+    gap = np.empty((n_runs, n_robots))
+    by_world = {}
+    for r, w in enumerate(worlds):
+        by_world.setdefault(id(w), (w, []))[1].append(r)
+    for w, runs in by_world.values():
+        gap[runs] = disc_clearance(w, pose[runs, :, :2], radius=radius)
+    for r, i in zip(*np.nonzero(gap < 0), strict=True):
+        raise ValueError(
+            f"`start_poses`: run {r} robot {i} at {pose[r, i, :2].round(3).tolist()} "
+            f"overlaps the world {worlds[r].name!r} (gap {gap[r, i]:.3g} px)"
+        )
+    xy = pose[..., :2]
+    d = numerics.hypot(*np.moveaxis(xy[:, :, None] - xy[:, None], -1, 0))
+    d[:, np.arange(n_robots), np.arange(n_robots)] = np.inf
+    for r, i, j in zip(*np.nonzero(d < 2 * radius), strict=True):
+        raise ValueError(
+            f"`start_poses`: run {r} robots {i} and {j} overlap "
+            f"(centres {d[r, i, j]:.3g} px apart, need {2 * radius} px)"
+        )
 
 
 def _check_commands(v, omega, shape, role):
@@ -383,26 +434,7 @@ class _Simulation:
 
     # -- set-up checks ----------------------------------------------------------------------
     def _check_start(self, pose):
-        rad = self.cfg.robot_radius
-        gap = np.empty((self.R, self.N))
-        by_world = {}
-        for r, w in enumerate(self.worlds):
-            by_world.setdefault(id(w), (w, []))[1].append(r)
-        for w, runs in by_world.values():
-            gap[runs] = disc_clearance(w, pose[runs, :, :2], radius=rad)
-        for r, i in zip(*np.nonzero(gap < 0), strict=True):
-            raise ValueError(
-                f"`start_poses`: run {r} robot {i} at {pose[r, i, :2].round(3).tolist()} "
-                f"overlaps the world {self.worlds[r].name!r} (gap {gap[r, i]:.3g} px)"
-            )
-        xy = pose[..., :2]
-        d = numerics.hypot(*np.moveaxis(xy[:, :, None] - xy[:, None], -1, 0))
-        d[:, np.arange(self.N), np.arange(self.N)] = np.inf
-        for r, i, j in zip(*np.nonzero(d < 2 * rad), strict=True):
-            raise ValueError(
-                f"`start_poses`: run {r} robots {i} and {j} overlap "
-                f"(centres {d[r, i, j]:.3g} px apart, need {2 * rad} px)"
-            )
+        check_start_poses(self.worlds, pose, radius=self.cfg.robot_radius)
 
     # -- helpers ----------------------------------------------------------------------------
     def _event(self, li, t, robot, kind, detail=""):

@@ -37,6 +37,7 @@ from formation.sim import (
     SimConfig,
     SimResult,
     check_batch,
+    check_start_poses,
     formation_shape,
     simulate,
 )
@@ -340,6 +341,19 @@ class Scenario:
             return Formation.from_world(world, self.n_followers)
         d = world.formation
         return formation_shape(self.shape, self.n_followers, spacing=d.a_d + d.b, b=d.b)
+
+    def check_start(self, world=None) -> None:
+        """Check that the robots fit ``world`` (the scenario's own by default) at their start.
+
+        Raises
+        ------
+        ValueError
+            Naming ``start_poses`` when a robot's disc overlaps the world or another robot
+            at the world's start (a shape too large for it).
+        """
+        world = self.world() if world is None else world
+        poses = self.formation(world).start_poses(world.start)[None]
+        check_start_poses([world], poses, radius=self.sim_config().robot_radius)
 
     def controllers(self, world) -> ControllerSet:
         """Return the leader, follower and take-over supervisor for ``world``."""

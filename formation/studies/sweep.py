@@ -397,17 +397,20 @@ class Sweep:
         return tuple(out)
 
     def check(self) -> None:
-        """Build every configuration's world once, so that a bad one fails before any run.
+        """Build every configuration's world and place its robots once, so that a bad
+        configuration fails before any run.
 
         Raises
         ------
         ValueError
-            If a world file is malformed or a jitter finds no valid world; the message names
-            the configuration (counted from 1) and its ``env``.
+            If a world file is malformed, a jitter finds no valid world, or the robots do not
+            fit the world at its start (a formation too large for it); the message names the
+            configuration (counted from 1) and its ``env``.
         """
         for i, config in enumerate(self.configs):
             try:
-                config.world()
+                config.check_start(config.world())
+                config.sim_config()
             except ValueError as err:
                 raise ValueError(f"configuration {i + 1} ({config.env}): {err}") from None
 
