@@ -374,8 +374,11 @@ def _sweep(args, parser) -> int:
 
 
 def _plot(args, parser) -> int:
+    from formation.plotting.sweep import NOISE_AXES, save_sweep_figures
     from formation.studies.sweep import SweepDirectoryError, load_results, read_manifest
 
+    if args.x is not None and args.x not in NOISE_AXES:
+        parser.error(f"argument --x: must be one of {', '.join(NOISE_AXES)}, got {args.x!r}")
     try:
         table = load_results(args.directory)
         manifest = read_manifest(args.directory)
@@ -383,10 +386,6 @@ def _plot(args, parser) -> int:
         parser.error(f"argument DIR: {_one_line(err)}")
     if table.empty:
         parser.error(f"argument DIR: {str(args.directory)!r} has no finished run yet")
-    from formation.plotting.sweep import NOISE_AXES, save_sweep_figures
-
-    if args.x is not None and args.x not in NOISE_AXES:
-        parser.error(f"argument --x: must be one of {', '.join(NOISE_AXES)}, got {args.x!r}")
     paths = save_sweep_figures(table, args.directory, x=args.x)
     missing = int((~manifest["done"]).sum())
     note = f" (partial: {missing} of {len(manifest)} chunks missing)" if missing else ""

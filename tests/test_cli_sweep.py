@@ -201,9 +201,10 @@ def test_bad_sweep_arguments_exit_two_with_one_line(tmp_path, args, named, capsy
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "sweep.json").write_text('{"name": "something else"}')
     (tmp_path / "empty").mkdir()
-    (tmp_path / "empty" / "manifest.csv").write_text("chunk,key,config,file\n")
+    header = "chunk,key,config,first_seed,last_seed,runs,first_run,file\n"
+    (tmp_path / "empty" / "manifest.csv").write_text(header)
     (tmp_path / "done").mkdir()
-    (tmp_path / "done" / "manifest.csv").write_text("chunk,key,config,file\n")
+    (tmp_path / "done" / "manifest.csv").write_text(header)
     (tmp_path / "done" / "results.csv").write_text(
         "env,leader,follower,sensor_noise,success\nopen,it2,it2,0.0,True\n"
     )
@@ -262,3 +263,24 @@ def test_a_sweep_whose_formation_does_not_fit_its_world_is_refused_before_any_ru
     assert code == 2 and len(line.splitlines()) == 1 and "Traceback" not in err, err
     assert "configuration 1 (open)" in line and "`start_poses`" in line, line
     assert not out.exists()  # nothing was prepared or run
+
+
+def test_a_damaged_chunk_is_run_again_and_a_damaged_results_file_rebuilt(sweep_file, tmp_path,
+                                                                         capsys):  # fmt: skip
+    out = tmp_path / "out"
+    args = ("sweep", sweep_file, "--out", out, "--workers", "1", "--no-progress")
+    assert _main(capsys, *args)[0] == 0
+    reference = _files(out)
+    chunk = sorted((out / "chunks").glob("*.csv"))[1]
+    chunk.write_text(chunk.read_text()[:40])  # truncated after it was written
+    code, stdout, _ = _main(capsys, *args)
+    assert code == 0 and "1 ran now" in stdout, stdout
+    assert _files(out) == reference
+    results = out / "results.csv"
+    results.write_bytes(results.read_bytes()[:300])
+    code, _, err = _main(capsys, "plot", out)
+    line = err.strip()
+    assert code == 2 and len(line.splitlines()) == 1 and "results.csv" in line, err
+    code, stdout, _ = _main(capsys, *args)
+    assert code == 0 and "0 ran now" in stdout
+    assert _files(out) == reference

@@ -747,6 +747,9 @@ def run_sweep(sweep, directory, *, executor=None, workers=None, max_chunks=None,
     sweep.check()
     _prepare(sweep, directory)
     chunks = sweep.chunks()
+    results = directory / "results.csv"
+    if results.exists() and not _complete(results, sweep.n_runs):  # damaged: rebuilt below
+        results.unlink()
     missing = list(missing_chunks(sweep, directory))
     todo = missing if max_chunks is None else missing[:max_chunks]
     own = executor is None and bool(todo)
@@ -762,12 +765,33 @@ def run_sweep(sweep, directory, *, executor=None, workers=None, max_chunks=None,
         if own:
             executor.shutdown(wait=True, cancel_futures=True)
     if not missing_chunks(sweep, directory):
-        write_atomically(directory / "results.csv", _combined(directory, chunks))
+        text = _combined(directory, chunks)
+        if not (results.is_file() and results.read_bytes() == text.encode()):
+            write_atomically(results, text)
     return load_results(directory)
 
 
+def _one_line(err) -> str:
+    return " ".join(str(err).split())
+
+
+def _complete(path, rows) -> bool:
+    """Whether a chunk or results file holds the header and exactly ``rows`` rows (files are
+    written atomically, so anything else was damaged after it was written)."""
+    try:
+        text = read_input(path, "sweep table").decode("utf-8")
+    except (ValueError, UnicodeDecodeError):
+        return False
+    header = ",".join(RESULT_COLUMNS) + "\n"
+    return text.startswith(header) and text.endswith("\n") and text.count("\n") == rows + 1
+
+
 def missing_chunks(sweep, directory) -> tuple[Chunk, ...]:
-    """Return the chunks of a sweep that have no file in a sweep folder yet, in order.
+    """Return the chunks of a sweep that have no complete file in a sweep folder, in order.
+
+    A chunk file that exists but does not hold its header and one row per seed (damaged
+    after it was written: chunk files are written atomically) counts as missing, and
+    :func:`run_sweep` writes it again.
 
     Parameters
     ----------
@@ -788,12 +812,13 @@ def missing_chunks(sweep, directory) -> tuple[Chunk, ...]:
     2
     """
     folder = Path(directory) / "chunks"
-    return tuple(c for c in sweep.chunks() if not (folder / f"{c.key}.csv").exists())
+    return tuple(c for c in sweep.chunks()
+                 if not _complete(folder / f"{c.key}.csv", len(c.seeds)))  # fmt: skip
 
 
 def _save(directory, chunk, rows) -> None:
     path = directory / "chunks" / f"{chunk.key}.csv"
-    if not path.exists():
+    if not _complete(path, len(chunk.seeds)):
         write_atomically(path, _csv(rows))
 
 
@@ -838,8 +863,19 @@ def read_manifest(directory) -> pd.DataFrame:
     if not path.is_file():
         raise SweepDirectoryError(f"`directory` {str(directory)!r} is not a sweep folder "
                                   f"(no manifest.csv)")  # fmt: skip
-    manifest = pd.read_csv(path, dtype={"key": str})
-    manifest["done"] = [(directory / f).is_file() for f in manifest["file"]]
+    try:
+        manifest = pd.read_csv(path, dtype={"key": str})
+    except (ValueError, pd.errors.ParserError) as err:
+        raise SweepDirectoryError(f"`directory` {str(directory)!r}: unreadable manifest.csv "
+                                  f"({_one_line(err)})") from None  # fmt: skip
+    lacking = [c for c in ("chunk", "key", "config", "runs", "file") if c not in manifest]
+    if lacking:
+        raise SweepDirectoryError(f"`directory` {str(directory)!r}: manifest.csv lacks the "
+                                  f"column(s) {', '.join(lacking)}")  # fmt: skip
+    manifest["done"] = [
+        _complete(directory / f, n)
+        for f, n in zip(manifest["file"], manifest["runs"], strict=True)
+    ]
     return manifest
 
 
@@ -878,6 +914,12 @@ def load_results(directory) -> pd.DataFrame:
     read = {"keep_default_na": False, "na_values": [""]}
     results = directory / "results.csv"
     if results.is_file():
+        if not _complete(results, int(manifest["runs"].sum())):
+            raise SweepDirectoryError(
+                f"`directory` {str(directory)!r}: results.csv does not hold the "
+                f"{int(manifest['runs'].sum())} runs of the manifest (damaged?); rerun the sweep "
+                "command to rebuild it from the chunks"
+            )
         return pd.read_csv(results, **read)
     frames = [pd.read_csv(directory / f, **read) for f in manifest["file"][manifest["done"]]]
     if not frames:
