@@ -5,8 +5,17 @@ import math
 import numpy as np
 
 
+def real_number(name, value):
+    """Raise unless ``value`` is a real number (not a string, a bool or an array)."""
+    if isinstance(value, str | bytes | bool | np.bool_) or not (
+            isinstance(value, int | float | np.integer | np.floating)):  # fmt: skip
+        raise ValueError(f"`{name}` must be a number, got {value!r} ({type(value).__name__})")
+
+
 def finite_float(name, value):
-    """Return ``value`` as a float, or raise if it is not a finite real number."""
+    """Return ``value`` as a float, or raise if it is not a finite real number (a string or a
+    bool is not a number)."""
+    real_number(name, value)
     try:
         number = float(value)
     except (TypeError, ValueError):

@@ -254,3 +254,9 @@ def test_type_reduce_rejects_bad_input(args, kwargs, match):
 def test_centroid_rejects_bad_input(args, kwargs, match):
     with pytest.raises(ValueError, match=match):
         centroid(*args, **kwargs)
+
+
+@pytest.mark.parametrize("fallback", ["abc", None, [0.0], True])
+def test_fallback_must_be_a_number(fallback):
+    with pytest.raises(ValueError, match="`fallback` must be a number"):
+        type_reduce([0.0], [1.0], [0.5], [0.9], fallback=fallback)

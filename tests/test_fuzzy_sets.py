@@ -1,5 +1,7 @@
 """Tests of formation.fuzzy.sets against definitions written out independently and pyit2fls."""
 
+import re
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -212,3 +214,19 @@ def test_it2_gaussian_set_scaled_and_principal():
     assert_allclose(s.scaled(0.0).lower(x), s.principal().membership(x), rtol=1e-15)
     with pytest.raises(ValueError, match="`fou_scale`"):
         s.scaled(-1.0)
+
+
+@pytest.mark.parametrize(
+    ("make", "named"),
+    [
+        (lambda: GaussianSet("0", 1.0), "`mean` must be a number, got '0' (str)"),
+        (lambda: GaussianSet(0.0, "1"), "`sigma` must be a number, got '1' (str)"),
+        (lambda: GaussianSet(True, 1.0), "`mean` must be a number, got True (bool)"),
+        (lambda: IT2GaussianSet(0.0, 1.0, "2"), "`sigma` must be a number"),
+        (lambda: TriangularSet("0", 1.0, 2.0), "`a` must be a number"),
+    ],
+    ids=["mean-str", "sigma-str", "mean-bool", "it2-sigma-str", "triangle-str"],
+)
+def test_a_string_or_a_bool_is_not_a_number(make, named):
+    with pytest.raises(ValueError, match=re.escape(named)):
+        make()

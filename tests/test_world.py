@@ -689,3 +689,9 @@ def test_a_grid_image_beyond_the_pixel_limit_is_refused(tmp_path, monkeypatch):
     monkeypatch.setattr(grid, "MAX_GRID_PIXELS", 60 * 50 - 1)
     with pytest.raises(ValueError, match=r"g\.png: the grid image is 60 x 50 pixels"):
         load_grid_png(tmp_path / "g.png")
+
+
+@pytest.mark.parametrize("name", ["../sweeps/example", "../environments/open", "./open", "/open"])
+def test_a_world_name_is_never_a_path_out_of_the_worlds_folder(name):
+    with pytest.raises(ValueError, match=r"`name_or_path` must be a \.toml file or one of"):
+        load_world(name)

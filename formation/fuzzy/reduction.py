@@ -47,7 +47,7 @@ import math
 import numpy as np
 
 from formation import numerics
-from formation._validation import choice, finite_array, first_bad
+from formation._validation import choice, finite_array, first_bad, real_number
 
 __all__ = [
     "CENTROID_METHODS",
@@ -145,6 +145,7 @@ def type_reduce(y_left, y_right, f_lower, f_upper, *, method="km", fallback=np.n
             f"`method` 'exhaustive' enumerates 2**M corners and accepts at most "
             f"{MAX_EXHAUSTIVE_RULES} rules, got M = {y_left.shape[-1]}"
         )
+    real_number("fallback", fallback)
     return _type_reduce(y_left, y_right, f_lower, f_upper, method, fallback)
 
 
@@ -256,6 +257,7 @@ def nie_tan(y_left, y_right, f_lower, f_upper, *, fallback=np.nan):
     weight = f_lower + f_upper
     den = weight.sum(axis=-1)
     num = (0.5 * (y_left + y_right) * weight).sum(axis=-1)
+    real_number("fallback", fallback)
     return _safe_ratio(num, den, fallback)
 
 

@@ -100,7 +100,7 @@ def load_world(name_or_path) -> World:
     path = Path(name_or_path)
     if path.suffix != ".toml":
         candidate = environments_dir() / f"{name_or_path}.toml"
-        if not candidate.exists():
+        if str(name_or_path) not in world_names():  # a name, never a path out of the folder
             raise ValueError(
                 f"`name_or_path` must be a .toml file or one of {world_names()}, "
                 f"got {name_or_path!r}"
