@@ -299,7 +299,7 @@ def sweep_inputs(configs) -> dict[str, str]:
     Raises
     ------
     ValueError
-        If a file cannot be read (see :func:`formation._data.read_input`).
+        If a file cannot be read, is not a regular file or is too large.
 
     Examples
     --------
