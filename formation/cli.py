@@ -30,7 +30,7 @@ from pathlib import Path
 from formation._version import __version__
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.fuzzy import RULE_READINGS
-from formation.sim.config import SEED_LIMIT, SHAPES, check_batch
+from formation.sim.config import SEED_LIMIT, SHAPES
 
 __all__ = ["build_parser", "main", "run_in_process"]
 
@@ -292,8 +292,6 @@ def _run(args, parser) -> int:
             rules=args.rules, takeover=not args.no_takeover, n_followers=args.followers,
             shape=args.formation, t_max=args.t_max,
         )  # fmt: skip
-        config = scenario.sim_config()  # the limits of SimConfig, before anything runs
-        check_batch(args.runs, args.followers + 1, config.n_steps_max, record=args.runs == 1)
     except (TypeError, ValueError) as err:  # the same message as sweep files and the API
         parser.error(_scenario_error(err))
     if args.seed + args.runs > SEED_LIMIT:
@@ -307,7 +305,8 @@ def _run(args, parser) -> int:
         if "`start_poses`" in str(err):  # the formation does not fit the world at its start
             parser.error(f"argument --followers: the {args.formation} of {args.followers} "
                          f"does not fit {args.env!r}: {err}")  # fmt: skip
-        parser.error(f"argument --env: {err}" if ".toml" in str(err) else str(err))
+        # the limits of a run and a batch (Scenario.run checks them before anything runs)
+        parser.error(f"argument --env: {err}" if ".toml" in str(err) else _scenario_error(err))
     out = args.out
 
     def csv(frame):

@@ -621,10 +621,6 @@ def run_scenario(env, *, leader, follower, seeds=(0,), config=None, sensor_noise
     >>> sc.summary()["env"].tolist()
     ['open', 'open']
     """
-    if isinstance(seeds, range):  # a batch too large for memory is refused before a list
-        robots = n_followers + 1 if isinstance(n_followers, int) and n_followers >= 0 else 2
-        check_batch(len(seeds), robots, 1, record=False)
-    seeds = list(seeds)
     several = not isinstance(env, str | Path | World)
     loaded = {}  # a name given twice is one World: the simulator sets each world up once
     worlds = tuple(e if isinstance(e, World) else loaded.setdefault(str(e), _world(e))
