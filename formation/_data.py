@@ -1,14 +1,18 @@
-"""Where the package finds its data files (``data/`` at the repository's root).
+"""Where the package finds its data files: ``formation/data``, shipped with the package.
 
-The data (environment files, fuzzy parameters, the paper's published numbers) lives in the
-repository's top-level ``data/`` folder, next to the package, so the package is meant to be
-used from a checkout (``make book`` installs it in editable mode). Set the environment
-variable ``FORMATION_DATA`` to use a copy of that folder elsewhere.
+The worlds, the fuzzy controllers' parameters, the paper's published numbers and the example
+study inputs are package data, read through :mod:`importlib.resources`, so an installed wheel
+finds them. In a checkout, ``formation/data`` is a link to the repository's top-level
+``data/`` folder (the one copy, which readers browse); the wheel ships its files but not the
+stored robustness grids (``data/robustness/``, read by the book), which only a checkout has.
+Set the environment variable ``FORMATION_DATA`` to use a copy of that folder elsewhere.
+A user's own files (a world, a sweep, a grid file) are read by path, wherever they are.
 """
 
 import os
 import stat
 import tomllib
+from importlib import resources
 from pathlib import Path
 
 __all__ = ["MAX_INPUT_BYTES", "data_path", "read_input", "read_toml"]
@@ -42,14 +46,24 @@ def data_path(*parts: str) -> Path:
     'environments'
     """
     env = os.environ.get("FORMATION_DATA")
-    root = Path(env) if env else Path(__file__).resolve().parents[1] / "data"
+    root = Path(env) if env else _package_data()
     path = root.joinpath(*parts)
     if not path.exists():
-        raise FileNotFoundError(
-            f"data file {path} not found; the package reads data/ from its repository "
-            "checkout, or from the folder named by the FORMATION_DATA environment variable"
-        )
+        where = (f"the folder named by FORMATION_DATA ({env})" if env else
+                 f"the package's data ({root})")  # fmt: skip
+        hint = (" (the stored robustness grids are in a checkout of the repository, not in "
+                "the installed package)" if parts[:1] == ("robustness",) else "")  # fmt: skip
+        raise FileNotFoundError(f"data file {path} not found in {where}{hint}")
     return path
+
+
+def _package_data() -> Path:
+    """The package's data folder as a path (a wheel or a checkout installs it as files)."""
+    root = resources.files("formation") / "data"
+    if not isinstance(root, Path):  # e.g. imported from a zip file
+        raise FileNotFoundError(f"the package's data ({root}) is not a folder on disk; install "
+                                "the package from its wheel, or set FORMATION_DATA")  # fmt: skip
+    return root
 
 
 def read_input(path, what: str, *, max_bytes=MAX_INPUT_BYTES) -> bytes:
