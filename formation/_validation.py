@@ -5,6 +5,13 @@ import math
 import numpy as np
 
 
+def short_repr(value) -> str:
+    """``repr(value)``, but an integer too long to read is named by its number of digits."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 10**30:
+        return f"an integer of {len(str(abs(value)))} digits"
+    return repr(value)
+
+
 def real_number(name, value):
     """Raise unless ``value`` is a real number (not a string, a bool or an array)."""
     if isinstance(value, str | bytes | bool | np.bool_) or not (
@@ -18,8 +25,8 @@ def finite_float(name, value):
     real_number(name, value)
     try:
         number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"`{name}` must be a finite number, got {value!r}") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond 1.8e308
+        raise ValueError(f"`{name}` must be a finite number, got {short_repr(value)}") from None
     if not math.isfinite(number):
         raise ValueError(f"`{name}` must be a finite number, got {value!r}")
     return number

@@ -255,3 +255,26 @@ def test_engine_rooms_exist_and_the_digest_ignores_docstrings_and_comments(tmp_p
         texts[name] = stored_module._code(tmp_path / f"{name}.py")
     assert texts["code"] == texts["documented"]
     assert texts["code"] != texts["changed"]
+
+
+def test_a_grid_file_with_a_huge_or_overflowing_field_is_refused_before_any_run(tmp_path):
+    from formation.studies.stored import load_grids
+
+    base = "[defaults]\nenvs = ['open']\npairs = [['it2', 'it2']]\nn_worlds = 1\n[grids.g]\n"
+    cases = {
+        "runs = 1000000000000000000000000000000\n":
+            "[grids.g] `runs`: a batch of 1,000,000,000,000,000,000,000,000,000,000 runs of 2 "
+            "robots needs about",
+        "runs = 2\nsensor_noise = [" + "1" * 400 + "]\n":
+            "[grids.g] `sensor_noise`: `sensor_noise` must be finite and non-negative, got an "
+            "integer of 400 digits",
+        "runs = 2\nobstacle_px = " + "1" * 400 + "\n":
+            "[grids.g] `obstacle_px`: must be a number >= 0, got an integer of 400 digits",
+        "runs = " + "1" * 400 + "\n": "[grids.g] `runs`: a batch of",
+    }  # fmt: skip
+    for body, message in cases.items():
+        path = tmp_path / "grids.toml"
+        path.write_text(base + body)
+        with pytest.raises(ValueError) as info:
+            load_grids(path)
+        assert message in str(info.value) and "\n" not in str(info.value), str(info.value)

@@ -695,3 +695,60 @@ def test_a_grid_image_beyond_the_pixel_limit_is_refused(tmp_path, monkeypatch):
 def test_a_world_name_is_never_a_path_out_of_the_worlds_folder(name):
     with pytest.raises(ValueError, match=r"`name_or_path` must be a \.toml file or one of"):
         load_world(name)
+
+
+# --- hostile world files: each refused in one line naming the field, before any set-up -----
+
+_HUGE = 10**400
+
+
+@pytest.mark.parametrize(
+    ("patch", "message"),
+    [
+        ({"walls": [{"points": [[100, 20], [100, 20]]}]},
+         "`walls[0].points` must not repeat a point (points 0 and 1 are equal: an edge of "
+         "length 0), got [100.0, 20.0]"),
+        ({"walls": [{"points": [[100, 20], [120, 20], [120, 20]]}]},
+         "`walls[0].points` must not repeat a point (points 1 and 2"),
+        ({"polygons": [{"points": [[100, 20], [100, 20], [100, 20]]}]},
+         "`polygons[0].points` must not repeat a point (points 0 and 1"),
+        ({"polygons": [{"points": [[100, 20], [120, 30], [100, 20]]}]},
+         "`polygons[0].points` must not repeat a point (points 2 and 0"),
+        ({"circles": [{"center": [110, 30], "radius": 1e9}]},
+         "`circles[0].radius` must be at most 5000 px (the largest world's side), "
+         "got 1000000000.0"),
+        ({"rectangles": [{"center": [110, 30], "size": [1e9, 3]}]},
+         "`rectangles[0].size[0]` must be at most 5000 px"),
+        ({"ellipses": [{"center": [110, 30], "semi_axes": [3, 1e9]}]},
+         "`ellipses[0].semi_axes[1]` must be at most 5000 px"),
+        ({"circles": [{"center": [110, 30], "radius": _HUGE}]},
+         "`circles[0].radius` must be finite, got an integer of 401 digits"),
+        ({"px_per_cm": _HUGE}, "`px_per_cm` must be finite, got an integer of 401 digits"),
+        ({"start": {"x": -_HUGE, "y": 75, "heading_deg": 0}},
+         "`start.x` must be finite, got an integer of 401 digits"),
+        ({"size_px": [5000, 4500], "walls": [{"points": [[1000 + 15 * k, 1000],
+                                                          [1010 + 15 * k, 1000]]}
+                                             for k in range(200)]},
+         "`size_px` with 204 segments and circles, a world of this area needs 1.1e+09 "
+         "distance evaluations to set up, more than the limit of 1,000,000,000"),
+        ({"walls": [{"points": [[10, 10], [10, 999]]}]},
+         "`walls[0].points[1]` must lie inside the area [0, 200] x [0, 150], got [10.0, 999.0]"),
+    ],
+    ids=["zero-wall", "repeated-wall-point", "point-polygon", "closing-repeat",
+         "huge-circle", "huge-rectangle", "huge-ellipse", "int-400-digits-radius",
+         "int-400-digits-scale", "int-400-digits-start", "setup-work", "outside-no-numpy"],
+)  # fmt: skip
+def test_hostile_world_fields_are_refused_in_one_line(patch, message):
+    with pytest.raises(ValueError) as info:
+        parse_world(_box(**patch), source="mine.toml")
+    text = str(info.value)
+    assert text.startswith("mine.toml: " + message) and "\n" not in text and len(text) < 400
+
+
+def test_the_paper_worlds_are_far_below_the_setup_limit():
+    from formation.world import MAX_SETUP_WORK
+
+    for name in world_names():
+        w = load_world(name)
+        nodes = (math.ceil(w.width / 2) + 1) * (math.ceil(w.height / 2) + 1)
+        assert nodes * (len(w.all_segments) + len(w.circles)) < MAX_SETUP_WORK / 50

@@ -162,8 +162,10 @@ def bounds() -> pd.DataFrame:
     '10,000,000 control periods (t_max / dt)'
     """
     rows = [
-        ("a world's width or height", f"{world.MAX_SIZE_PX:,.0f} px",
+        ("a world's width or height, an obstacle's size", f"{world.MAX_SIZE_PX:,.0f} px",
          "formation.world.MAX_SIZE_PX"),
+        ("a world's set-up (2-px table nodes x segments and circles)",
+         f"{world.MAX_SETUP_WORK:,} distance evaluations", "formation.world.MAX_SETUP_WORK"),
         ("a run's length", f"{sim.MAX_STEPS:,} control periods (t_max / dt)",
          "formation.sim.MAX_STEPS"),
         ("actuator noise", f"{sim.MAX_ACTUATOR_NOISE:g} (relative sigma)",

@@ -32,6 +32,7 @@ import pandas as pd
 from scipy import stats
 
 from formation.sim import SimConfig
+from formation.sim.config import check_batch
 from formation.stats import mcnemar_exact, newcombe_interval, success_rate, wilson_interval
 from formation.studies._execution import process_pool
 from formation.studies.scenario import Scenario
@@ -53,6 +54,7 @@ __all__ = [
     "VERDICT_COLUMNS",
     "cell_table",
     "check_completes_after_failure",
+    "check_grid_runs",
     "check_noise_tolerance",
     "check_non_inferiority",
     "check_smoother",
@@ -99,6 +101,38 @@ def _pack(cells, cap) -> list:
         batches[-1].append(cell[1:])
         size += cell[0]
     return batches
+
+
+def check_grid_runs(runs, config=None):
+    """Refuse a cell of ``runs`` runs that would not fit in memory (a cell is one batch).
+
+    Parameters
+    ----------
+    runs : int
+        Runs per cell.
+    config : SimConfig, optional
+        The horizon and period of the runs; ``SimConfig()`` by default.
+
+    Raises
+    ------
+    ValueError
+        Naming ``runs``, with the estimate and the limit
+        (:func:`formation.sim.config.check_batch`, two robots per run).
+
+    Examples
+    --------
+    >>> try:
+    ...     check_grid_runs(10**30)
+    ... except ValueError as err:
+    ...     print(str(err)[:30])
+    `runs`: a batch of 1,000,000,0
+    """
+    config = SimConfig() if config is None else config
+    try:
+        check_batch(runs, 2, config.n_steps_max, record=False)
+    except ValueError as err:
+        said = str(err).removeprefix("`seeds`").split("; run fewer")[0]
+        raise ValueError(f"`runs`{said}; give fewer runs per cell") from None
 
 
 def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor_dropout=(0.0,),
@@ -211,6 +245,7 @@ def run_grid(envs, pairs, *, runs, n_worlds, seed=0, sensor_noise=(0.0,), sensor
         raise ValueError(f"`sensor_dropout` must hold probabilities, got {drops}")
     conditions = [(*(float(v) for v in c), fou) for fou in fous for c in cells]
     config = SimConfig() if config is None else config
+    check_grid_runs(runs, config)
     if not (isinstance(n_worlds, int) and not isinstance(n_worlds, bool) and n_worlds >= 1):
         raise ValueError(f"`n_worlds` must be a positive integer, got {n_worlds!r}")
     if not (isinstance(batch_runs, int) and not isinstance(batch_runs, bool)

@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from formation._data import data_path
+from formation._validation import short_repr
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS, ControllerSet, make_controllers
 from formation.fuzzy import RULE_READINGS
 from formation.metrics import RAD_S_TO_RPM, robot_summary
@@ -145,11 +146,15 @@ def check_scenario_field(name, value):
         return None
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise TypeError(f"`{name}` must be a number, got {value!r}")
-    value = float(value)
+    raw = value
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond 1.8e308
+        value = math.inf
     positive = name in _POSITIVE
     if not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
         rule = "finite and positive" if positive else "finite and non-negative"
-        raise ValueError(f"`{name}` must be {rule}, got {value!r}")
+        raise ValueError(f"`{name}` must be {rule}, got {short_repr(raw)}")
     if name == "sensor_dropout" and value > 1:
         raise ValueError(f"`sensor_dropout` must be in [0, 1], got {value!r}")
     return value

@@ -39,6 +39,7 @@ import hashlib
 import io
 import itertools
 import json
+import math
 import platform
 import time
 import warnings
@@ -49,11 +50,12 @@ import numpy as np
 import pandas as pd
 
 from formation._data import data_path, read_toml
+from formation._validation import short_repr
 from formation._version import __version__
 from formation.sim import SimConfig
 from formation.stats import mcnemar_exact
 from formation.studies._execution import write_atomically
-from formation.studies.robustness import run_grid
+from formation.studies.robustness import check_grid_runs, run_grid
 from formation.studies.scenario import check_scenario_field
 
 __all__ = ["ENGINE_ROOMS", "GRID_FIELDS", "ContractWarning", "StaleGridWarning", "StoredGrid",
@@ -145,7 +147,13 @@ def engine_digest() -> str:
 
 
 def _number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and np.isfinite(x)
+    """A finite real number that a float holds (an integer beyond 1.8e308 is not)."""
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        return False
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
 
 
 def _check_grid(name, grid, fail) -> dict:
@@ -186,7 +194,7 @@ def _check_grid(name, grid, fail) -> dict:
         elif key in _INTEGERS:
             least = 0 if key == "seed" else 1
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
-                bad(key, f"must be an integer >= {least}, got {value!r}")
+                bad(key, f"must be an integer >= {least}, got {short_repr(value)}")
             out[key] = value
         elif key in _LISTS:
             if not (isinstance(value, list) and value):
@@ -204,11 +212,17 @@ def _check_grid(name, grid, fail) -> dict:
             out[key] = scenario_value(key, key, value)
         else:  # the jitter's sizes
             if not (_number(value) and value >= 0):
-                bad(key, f"must be a number >= 0, got {value!r}")
+                bad(key, f"must be a number >= 0, got {short_repr(value)}")
             out[key] = float(value)
     if "conditions" in out and any(k in out for k in _CONDITION_AXES):
         bad("conditions", "replaces sensor_noise, sensor_dropout and actuator_noise: "
                           "give either, not both")  # fmt: skip
+    if isinstance(out.get("runs"), int):  # every grid is checked before any runs
+        try:
+            check_grid_runs(out["runs"], SimConfig(**({"t_max": out["t_max"]}
+                                                      if "t_max" in out else {})))  # fmt: skip
+        except ValueError as err:
+            bad("runs", str(err).removeprefix("`runs`: "))
     return dict(sorted(out.items()))
 
 

@@ -16,6 +16,7 @@ from formation.kinematics import follower_start_pose as offset_point_start
 from formation.world.files import (
     DEFAULT_ELLIPSE_SEGMENTS,
     FIELD_WORLDS,
+    MAX_SETUP_WORK,
     MAX_SIZE_PX,
     environments_dir,
     field_world,
@@ -57,6 +58,7 @@ __all__ = [
     "FIELD_WORLDS",
     "HEADING_JITTER_RAD",
     "MAX_GRID_PIXELS",
+    "MAX_SETUP_WORK",
     "MAX_SIZE_PX",
     "START_JITTER_PX",
     "DistanceTable",

@@ -19,14 +19,15 @@ import numpy as np
 
 from formation import constants, numerics
 from formation._data import data_path, read_toml
+from formation._validation import short_repr
 from formation.kinematics import follower_start_pose
 from formation.world.geometry import disc_clearance, point_in_obstacle
 from formation.world.grid import supercover
 from formation.world.model import FormationDefaults, World
 
-__all__ = ["DEFAULT_ELLIPSE_SEGMENTS", "FIELD_WORLDS", "MAX_SIZE_PX", "WorldChecker",
-           "check_placements", "environments_dir", "field_world", "load_world", "parse_world",
-           "world_names"]  # fmt: skip
+__all__ = ["DEFAULT_ELLIPSE_SEGMENTS", "FIELD_WORLDS", "MAX_SETUP_WORK", "MAX_SIZE_PX",
+           "WorldChecker", "check_placements", "environments_dir", "field_world", "load_world",
+           "parse_world", "world_names"]  # fmt: skip
 
 #: Segments per ellipse when an ellipse obstacle is turned into a polygon; with 32 sides the
 #: polygon departs from an ellipse of semi-axis 80 px by at most 80 (1 - cos(pi/32)) = 0.39 px.
@@ -34,6 +35,11 @@ DEFAULT_ELLIPSE_SEGMENTS = 32
 
 #: The largest width or height a world file may give, px (:func:`parse_world` refuses more).
 MAX_SIZE_PX = 5000.0
+#: The most (distance-table nodes) x (segments and circles) a world file may need to set up:
+#: the simulator tabulates the distance to the geometry every 2 px of the area (about 15 s
+#: for this many point-primitive distances on one core; a 5000 x 4500 px world with 500
+#: walls needs 2.8e9, 40 s).
+MAX_SETUP_WORK = 1_000_000_000
 
 #: Cells of the grid on which :func:`parse_world` checks that the target can be reached.
 _REACH_CELLS = 500_000
@@ -123,7 +129,7 @@ class WorldChecker:
         self.source = source
 
     def fail(self, fld, rule, value):
-        raise ValueError(f"{self.source}: `{fld}` {rule}, got {value!r}")
+        raise ValueError(f"{self.source}: `{fld}` {rule}, got {short_repr(value)}")
 
     def table(self, data, fld, required, optional=()):
         if not isinstance(data, dict):
@@ -143,7 +149,10 @@ class WorldChecker:
     def number(self, value, fld, *, positive=False, nonnegative=False):
         if isinstance(value, bool) or not isinstance(value, int | float):
             self.fail(fld, "must be a number", value)
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:  # an integer beyond 1.8e308
+            self.fail(fld, "must be finite", value)
         if not math.isfinite(value):
             self.fail(fld, "must be finite", value)
         if positive and value <= 0:
@@ -283,7 +292,8 @@ def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool
     def inside_area(xy, fld):
         x, y = xy
         if not (0.0 <= x <= width and 0.0 <= y <= height):
-            ck.fail(fld, f"must lie inside the area [0, {width:g}] x [0, {height:g}]", [x, y])
+            ck.fail(fld, f"must lie inside the area [0, {width:g}] x [0, {height:g}]",
+                    [float(x), float(y)])  # fmt: skip
 
     st = data["start"]
     ck.table(st, "start", required=("x", "y", "heading_deg"))
@@ -316,13 +326,16 @@ def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool
         pts = ck.points(item["points"], f"walls[{i}].points", 2)
         for j, p in enumerate(pts):
             inside_area(p, f"walls[{i}].points[{j}]")
+        _distinct(ck, pts, f"walls[{i}].points")
         walls.append(pts)
     circles = []
     for i, item in enumerate(ck.array_of_tables(data, "circles")):
         ck.table(item, f"circles[{i}]", required=("center", "radius"))
         c = ck.point(item["center"], f"circles[{i}].center")
         inside_area(c, f"circles[{i}].center")
-        circles.append([*c, ck.number(item["radius"], f"circles[{i}].radius", positive=True)])
+        radius = ck.number(item["radius"], f"circles[{i}].radius", positive=True)
+        _at_most(ck, radius, f"circles[{i}].radius")
+        circles.append([*c, radius])
     polygons = []
     for i, item in enumerate(ck.array_of_tables(data, "rectangles")):
         fld = f"rectangles[{i}]"
@@ -332,6 +345,8 @@ def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool
         if not isinstance(sz, list) or len(sz) != 2:
             ck.fail(f"{fld}.size", "must be a list [width, height]", sz)
         sz = [ck.number(v, f"{fld}.size[{k}]", positive=True) for k, v in enumerate(sz)]
+        for k, v in enumerate(sz):
+            _at_most(ck, v, f"{fld}.size[{k}]")
         angle = math.radians(ck.number(item.get("angle_deg", 0.0), f"{fld}.angle_deg"))
         inside_area(c, f"{fld}.center")
         polygons.append(_rectangle_polygon(c, sz, angle))
@@ -340,6 +355,7 @@ def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool
         pts = ck.points(item["points"], f"polygons[{i}].points", 3)
         for j, p in enumerate(pts):
             inside_area(p, f"polygons[{i}].points[{j}]")
+        _distinct(ck, pts, f"polygons[{i}].points", closed=True)
         polygons.append(pts)
     for i, item in enumerate(ck.array_of_tables(data, "ellipses")):
         fld = f"ellipses[{i}]"
@@ -349,6 +365,8 @@ def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool
         if not isinstance(ax, list) or len(ax) != 2:
             ck.fail(f"{fld}.semi_axes", "must be a list [a, b]", ax)
         ax = [ck.number(v, f"{fld}.semi_axes[{k}]", positive=True) for k, v in enumerate(ax)]
+        for k, v in enumerate(ax):
+            _at_most(ck, v, f"{fld}.semi_axes[{k}]")
         angle = math.radians(ck.number(item.get("angle_deg", 0.0), f"{fld}.angle_deg"))
         n = item.get("segments", DEFAULT_ELLIPSE_SEGMENTS)
         if isinstance(n, bool) or not isinstance(n, int) or not 8 <= n <= 4096:
@@ -371,10 +389,38 @@ def parse_world(data: dict, *, source: str = "<memory>", require_reachable: bool
         formation=formation,
         source=source,
     )
+    _check_setup_work(world, ck)
     check_placements(world, ck)
     if require_reachable:
         _check_reachable(world, ck)
     return world
+
+
+def _distinct(ck: WorldChecker, pts, fld, *, closed=False) -> None:
+    """Refuse a wall or an outline with two equal consecutive points (an edge of length 0)."""
+    ends = np.vstack([pts, pts[:1]]) if closed else pts
+    same = np.flatnonzero(np.all(ends[1:] == ends[:-1], axis=1))
+    if same.size:
+        j = int(same[0])
+        ck.fail(fld, f"must not repeat a point (points {j} and {(j + 1) % len(pts)} are equal: "
+                     "an edge of length 0)", pts[j].tolist())  # fmt: skip
+
+
+def _at_most(ck: WorldChecker, value, fld) -> None:
+    """Refuse an obstacle larger than the largest world (its outline would be unbounded)."""
+    if value > MAX_SIZE_PX:
+        ck.fail(fld, f"must be at most {MAX_SIZE_PX:g} px (the largest world's side)", value)
+
+
+def _check_setup_work(world: World, ck: WorldChecker) -> None:
+    """Refuse a world whose distance table (the simulator's set-up) would take minutes."""
+    nodes = (math.ceil(world.width / 2.0) + 1) * (math.ceil(world.height / 2.0) + 1)
+    primitives = len(world.all_segments) + len(world.circles)
+    if nodes * primitives > MAX_SETUP_WORK:
+        ck.fail("size_px", f"with {primitives:,} segments and circles, a world of this area "
+                           f"needs {nodes * primitives:.2g} distance evaluations to set up, more "
+                           f"than the limit of {MAX_SETUP_WORK:,}: use fewer obstacles or a "
+                           "smaller area", [world.width, world.height])  # fmt: skip
 
 
 def _check_reachable(world: World, ck: WorldChecker) -> None:
