@@ -191,6 +191,7 @@ def simulate(
     start_poses=None,
     run_noise=None,
     record=True,
+    on_step=None,
 ) -> SimResult:
     """Run R independent simulations of a leader-follower formation as one batch.
 
@@ -231,6 +232,10 @@ def simulate(
     record : bool
         Keep the trajectories (needed by :meth:`SimResult.records`); the summary is always
         computed.
+    on_step : callable, optional
+        ``on_step(k)``, called after every control step ``k = 1, 2, ...`` of the batch (for a
+        progress display; at most ``config.n_steps_max`` calls). It sees nothing of the
+        simulation and changes nothing in it.
 
     Returns
     -------
@@ -310,8 +315,10 @@ def simulate(
             raise TypeError(f"`{name}` must be an object with init_state and __call__")
     run_noise = _checked_run_noise(run_noise, config, n_runs)
     check_batch(n_runs, formation.n_robots, config.n_steps_max, record=record)
+    if on_step is not None and not callable(on_step):
+        raise TypeError(f"`on_step` must be callable or None, got {type(on_step).__name__}")
     return _Simulation(worlds, leader, follower, seeds, config, formation, supervisor,
-                       start_poses, run_noise, record).run_all()  # fmt: skip
+                       start_poses, run_noise, record, on_step).run_all()  # fmt: skip
 
 
 def _checked_run_noise(run_noise, config, n_runs) -> np.ndarray:
@@ -340,9 +347,9 @@ class _Simulation:
     """
 
     def __init__(self, worlds, leader, follower, seeds, config, formation, supervisor,
-                 start_poses, run_noise, record):  # fmt: skip
+                 start_poses, run_noise, record, on_step=None):  # fmt: skip
         self.cfg, self.leader, self.follower = config, leader, follower
-        self.supervisor, self.record = supervisor, record
+        self.supervisor, self.record, self.on_step = supervisor, record, on_step
         self.worlds, self.seeds = worlds, seeds
         r, n = len(seeds), formation.n_robots
         self.R, self.N, self.K = r, n, len(config.sensor.angles)
@@ -917,6 +924,8 @@ class _Simulation:
 
             k += 1
             self.out["steps"][self.run] = k
+            if self.on_step is not None:
+                self.on_step(k)
             self._sample_state()
             self._measure(moved=moved | crash)
             over = self._finished(k, crash)

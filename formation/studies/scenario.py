@@ -362,7 +362,7 @@ class Scenario:
                                 fou_scale=self.fou_scale, rules=self.rules)  # fmt: skip
 
     def run(self, seeds=(0,), *, worlds=None, leader_starts=None, run_noise=None,
-            record=True) -> "ScenarioResult":  # fmt: skip
+            record=True, on_step=None) -> "ScenarioResult":  # fmt: skip
         """Run the scenario for every seed, as one batch.
 
         Parameters
@@ -380,6 +380,9 @@ class Scenario:
             of the scenario's (:func:`formation.sim.simulate`): noise cells in one batch.
         record : bool
             Keep the trajectories.
+        on_step : callable, optional
+            ``on_step(k)`` after every control step of the batch, for a progress display
+            (:func:`formation.sim.simulate`).
 
         Returns
         -------
@@ -422,7 +425,8 @@ class Scenario:
         result = simulate(list(worlds) if worlds else world, leader=controllers.leader,
                           follower=controllers.follower, supervisor=controllers.supervisor,
                           seeds=seeds, config=config, formation=formation,
-                          start_poses=start_poses, run_noise=run_noise, record=record)  # fmt: skip
+                          start_poses=start_poses, run_noise=run_noise, record=record,
+                          on_step=on_step)  # fmt: skip
         return ScenarioResult(world=world, leader=self.leader, follower=self.follower,
                               controllers=controllers, result=result, formation=formation,
                               worlds=worlds, scenario=self)  # fmt: skip
