@@ -168,7 +168,11 @@ class SimResult:
               (each onset is also a ``"fault"`` event);
             - ``nonfinite_readings``: readings that came out of a sensor as NaN or infinite
               and were marked invalid at the maximum range (only with injected faults);
-            - ``max_abs_omega_rad_s``: the largest applied turn rate of any robot, rad/s;
+            - ``max_abs_omega_rad_s``: the largest applied turn rate of any robot, rad/s
+              (a scenario's summary, :meth:`formation.studies.scenario.ScenarioResult.summary`,
+              gives it and the total variation in rpm, x 60 / (2 pi), as
+              ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``; every column's unit is
+              in :data:`formation.studies.scenario.COLUMN_DESCRIPTIONS`);
             - ``omega_total_variation_rad_s``: the total variation of the applied turn rate,
               :math:`\\sum_k |\\omega_{k+1} - \\omega_k|`, per robot (summed over robots and
               divided by their number), rad/s;

@@ -44,12 +44,14 @@ from formation.sim import (
 from formation.world import World, jitter_world, load_world, world_names
 
 __all__ = [
+    "COLUMN_DESCRIPTIONS",
     "ROLE_COLUMNS",
     "SCENARIO_FIELDS",
     "SUMMARY_COLUMNS",
     "Scenario",
     "ScenarioResult",
     "check_scenario_field",
+    "describe_columns",
     "outcome_agreement",
     "outcome_rates",
     "paper_claims",
@@ -525,6 +527,162 @@ class ScenarioResult:
             "theta": rec["theta"].to_numpy(), "v": rec["v"].to_numpy(),
             "omega": rec["omega"].to_numpy(),
         })  # fmt: skip
+
+
+_RPM = "x 60 / (2 pi)"
+
+#: What every column of the package's run tables means: name -> (unit, meaning). It covers
+#: :data:`SUMMARY_COLUMNS`, :meth:`ScenarioResult.trajectory`'s columns, the simulator's own
+#: summary (:meth:`formation.sim.SimResult.summary`) and a sweep's table
+#: (:data:`formation.studies.sweep.RESULT_COLUMNS`); the command line writes the rows of its
+#: files' columns beside them as ``columns.csv`` (:func:`describe_columns`). A unit of ``""``
+#: marks a name, a flag or a label; ``"count"`` a number of things; ``"index"`` a position.
+#: Where one quantity has two names (a unit apart), each entry gives the other and the factor.
+COLUMN_DESCRIPTIONS = {
+    # --- which run ----------------------------------------------------------------------
+    "run": ("index", "the run's number: in a run's summary.csv its place in the batch (0 to "
+            "--runs - 1); in a sweep's results.csv its place in the sweep"),
+    "seed": ("", "the run's seed: it draws all its noise from numpy SeedSequence(seed); "
+             "in a batch of the command line, --seed + run"),
+    "env": ("", "the world: in a run summary the name of the run's world (the simulator's "
+            "`world`); in a sweep's results.csv the configuration's env as written in the "
+            "sweep file (a name or a .toml path), the run's world being `world`"),
+    "world": ("", "the name of the world the run ran in (`<env>~jitter` for a jittered copy); "
+              "a run summary calls it `env`"),
+    "config": ("index", "the configuration's number in the sweep file's grid"),
+    "leader": ("", "the leader's controller kind (it2, t1-8, t1-27, pid)"),
+    "follower": ("", "the followers' controller kind (it2, t1-8, t1-27, pid, desai)"),
+    # --- how it ended -------------------------------------------------------------------
+    "outcome": ("", "how the run ended: `arrived` (arrived is true), `timeout` (t_max "
+                "reached first), `stalled` (no robot could move any more: every one crashed, "
+                "failed or stopped) or `collision` (only with SimConfig.end_on_collision, "
+                "which the command line never sets)"),
+    "arrived": ("bool", "success, as the book and the sweep figures count it: the current "
+                "leader's centre came within the target radius (the world's, 20 px) before "
+                "t_max, which ends the run. Collisions are allowed: a collision does not end "
+                "the run, the robot that collided stops where it touched and stays crashed, "
+                "and another robot may still reach the target (a follower that took over "
+                "from a crashed or failed leader, or the leader when a follower crashed), so "
+                "a row can be arrived = true with collisions = 1 (errata S4: the paper counts "
+                "a follower finishing after its leader failed as a success)"),
+    "arrived_clean": ("bool", "arrived and collisions = 0: success with no robot touching "
+                      "anything during the run (the paper's 'Fail in 63.9' reading, where a "
+                      "collision is a failure)"),
+    "time_to_target_s": ("s", "the time the run arrived (steps x dt); empty (NaN) when "
+                         "arrived is false"),
+    "steps": ("count", "control steps (periods of dt, 0.1 s by default) until the run ended"),
+    "t_end_s": ("s", "the time the run ended, steps x dt"),
+    "data_total": ("count", "equal to `steps`: our reading of Table 2's undefined 'Data "
+                   "(total)' (errata R7-1), the records the simulator logs until the run "
+                   "ended, one per control period, so 10 per second of run time at dt = 0.1 s; "
+                   "not comparable with the paper's own counts"),
+    # --- collisions and clearance -------------------------------------------------------
+    "collisions": ("count", "robots that crashed during the run, into the world or into "
+                   "another robot (each robot once: a crashed robot stops for the rest of "
+                   "the run); includes robot_collisions"),
+    "robot_collisions": ("count", "those of `collisions` whose contact was with another "
+                         "robot"),
+    "min_clearance_px": ("px", "the smallest gap between a present robot's rim and the world "
+                         "over the run, 0 at a contact (exact below 20 px, within 1.5 px "
+                         "above)"),
+    "min_robot_gap_px": ("px", "the smallest rim-to-rim gap between present robots over the "
+                         "run; NaN with one robot"),
+    # --- formation and path -------------------------------------------------------------
+    "formation_rmse_px": ("px", "root mean square, over samples and followers, of the "
+                          "distance between a follower's offset point and its desired point "
+                          "(a_d, phi_d) from its leader, where both are present; NaN without "
+                          "followers"),
+    "path_length_px": ("px", "the length of the path of the robot that leads at the end"),
+    # --- turn rate ----------------------------------------------------------------------
+    "max_abs_omega_rad_s": ("rad/s", "the largest applied turn rate |omega| of any robot over "
+                            "the run; the run summary gives it in rpm as max_abs_omega_rpm"),
+    "max_abs_omega_rpm": ("rpm", "the largest applied turn rate |omega| of any robot over the "
+                          f"run, in revolutions per minute as Figs 10-11 give it: "
+                          f"max_abs_omega_rad_s {_RPM}"),
+    "omega_total_variation_rad_s": ("rad/s", "total variation of the applied turn rate, "
+                                    "sum over steps of |omega(k+1) - omega(k)|, summed over "
+                                    "robots and divided by their number; the run summary "
+                                    "gives it in rpm as omega_total_variation_rpm"),
+    "omega_total_variation_rpm": ("rpm", f"omega_total_variation_rad_s {_RPM}: the total "
+                                  "variation of the applied turn rate per robot"),
+    "omega_rate_rms_rad_s2": ("rad/s^2", "root mean square of (omega(k+1) - omega(k)) / dt "
+                              "over every step of every moving robot (lower is smoother)"),
+    # --- failures -----------------------------------------------------------------------
+    "leader_failed": ("bool", "a scheduled leader failure happened (--leader-fails-at) or a "
+                      "leader crashed"),
+    "takeover_time_s": ("s", "the first time a robot that started as a follower became the "
+                        "leader; empty (NaN) if none did"),
+    "nonfinite_commands": ("count", "commands (v or omega entries) that came out of a "
+                           "controller NaN or infinite and were replaced by 0"),
+    "faults_injected": ("count", "faults of SimConfig.faults that began during the run"),
+    "nonfinite_readings": ("count", "sensor readings that came out NaN or infinite and were "
+                           "marked invalid at the maximum range (only with injected faults)"),
+    # --- a trajectory: one row per sample and robot -------------------------------------
+    "t": ("s", "the sample's time, step x dt"),
+    "robot": ("index", "the robot: 0 starts as the leader, 1, 2, ... as followers"),
+    "role": ("", "the robot's role at t: `leader` or `follower` (a follower that takes over "
+             "becomes `leader`)"),
+    "x": ("px", "the robot's centre, x to the right"),
+    "y": ("px", "the robot's centre, y up"),
+    "theta": ("rad", "the robot's heading, counter-clockwise from +x, in (-pi, pi]"),
+    "v": ("px/s", "the linear velocity applied over the step that ended at t (0 at t = 0)"),
+    "omega": ("rad/s", "the turn rate applied over the step that ended at t (0 at t = 0)"),
+    # --- a sweep's configuration (the fields of Scenario) -------------------------------
+    "sensor_noise": ("px", "standard deviation of the range readings' Gaussian noise"),
+    "sensor_dropout": ("probability", "probability that a range reading is dropped"),
+    "actuator_noise": ("fraction", "relative standard deviation of the actuators' noise"),
+    "leader_fails_at": ("s", "time of the scheduled leader failure; empty for none"),
+    "leader_failure": ("", "what a failed leader does: `stop` or `disappear`"),
+    "rules": ("", "the reading of Table 1: `corrected` or `printed` (errata F12)"),
+    "fou_scale": ("multiple", "width of the IT2 footprints of uncertainty as a multiple of "
+                  "ours (0: type-1 sets; errata F2)"),
+    "takeover": ("bool", "whether followers take over from a failed leader"),
+    "n_followers": ("count", "followers in the formation"),
+    "shape": ("", "the formation: column, line, v or wedge"),
+    "dt": ("s", "control period"),
+    "t_max": ("s", "time limit of a run"),
+    "jitter_seed": ("", "seed of the world's jitter; empty: the world as it is"),
+    "jitter_obstacle_px": ("px", "size of the obstacles' jitter"),
+    "jitter_start_px": ("px", "size of the start position's jitter"),
+    "jitter_heading_rad": ("rad", "size of the start heading's jitter"),
+}  # fmt: skip
+
+
+def describe_columns(columns, *, file=None) -> pd.DataFrame:
+    """Return the unit and meaning of each column (:data:`COLUMN_DESCRIPTIONS`).
+
+    Parameters
+    ----------
+    columns : sequence of str
+        Column names, e.g. a table's ``columns``.
+    file : str, optional
+        The file that holds them: when given, the first column of the result names it.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per column, in order: ``file`` (when given), ``name``, ``unit``, ``meaning``.
+
+    Raises
+    ------
+    ValueError
+        If a column has no description.
+
+    Examples
+    --------
+    >>> describe_columns(["seed", "max_abs_omega_rpm"]).unit.tolist()
+    ['', 'rpm']
+    """
+    columns = list(columns)
+    unknown = [c for c in columns if c not in COLUMN_DESCRIPTIONS]
+    if unknown:
+        raise ValueError(f"`columns` {unknown} have no entry in COLUMN_DESCRIPTIONS")
+    rows = {"name": columns, "unit": [COLUMN_DESCRIPTIONS[c][0] for c in columns],
+            "meaning": [COLUMN_DESCRIPTIONS[c][1] for c in columns]}  # fmt: skip
+    table = pd.DataFrame(rows)
+    if file is not None:
+        table.insert(0, "file", file)
+    return table
 
 
 def paper_claims() -> pd.DataFrame:

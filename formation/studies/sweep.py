@@ -18,7 +18,9 @@ cluster's ``distributed.Client(...).get_executor()`` when a user has one, or
   seeds, with the name of the chunk's file;
 - ``chunks/<key>.csv``: one file per finished chunk, one row per run, written to a temporary
   name and then renamed, so that a file that exists is complete;
-- ``results.csv``: once every chunk is there, all the rows in the manifest's order.
+- ``results.csv``: once every chunk is there, all the rows in the manifest's order, and just
+  before it ``columns.csv``: the unit and meaning of each of its columns
+  (:func:`formation.studies.scenario.describe_columns`).
 
 Run it again after an interruption and it runs only the missing chunks; the files it writes
 are the same, byte for byte, whatever the executor and however often the sweep was
@@ -50,6 +52,7 @@ from formation.studies.scenario import (
     SUMMARY_COLUMNS,
     Scenario,
     check_scenario_field,
+    describe_columns,
 )
 from formation.world import World, environments_dir
 
@@ -717,10 +720,10 @@ def run_sweep(sweep, directory, *, executor=None, workers=None, max_chunks=None,
     -----
     Each finished chunk is written, as it comes back, to ``chunks/<key>.csv`` under a
     temporary name and then renamed; ``results.csv`` is the concatenation of the chunk files
-    in the manifest's order, written once all exist. If a chunk fails or the sweep is
-    interrupted (KeyboardInterrupt), the chunks not started are cancelled, the chunks that
-    finished are kept, and the exception propagates; rerunning finishes the rest. A sweep
-    folder has one writer at a time.
+    in the manifest's order, written once all exist, just after ``columns.csv``. If a chunk
+    fails or the sweep is interrupted (KeyboardInterrupt), the chunks not started are
+    cancelled, the chunks that finished are kept, and the exception propagates; rerunning
+    finishes the rest. A sweep folder has one writer at a time.
 
     Examples
     --------
@@ -730,7 +733,7 @@ def run_sweep(sweep, directory, *, executor=None, workers=None, max_chunks=None,
     ...     t = run_sweep(Sweep(configs=(c,), seeds=(0, 1, 2), chunk_size=2), d,
     ...                   executor=InProcessExecutor())
     ...     sorted(p.name for p in Path(d).iterdir()), t["seed"].tolist()
-    (['chunks', 'manifest.csv', 'results.csv', 'sweep.json'], [0, 1, 2])
+    (['chunks', 'columns.csv', 'manifest.csv', 'results.csv', 'sweep.json'], [0, 1, 2])
     """
     if not isinstance(sweep, Sweep):
         raise TypeError(f"`sweep` must be a Sweep, got {type(sweep).__name__}")
@@ -765,9 +768,11 @@ def run_sweep(sweep, directory, *, executor=None, workers=None, max_chunks=None,
         if own:
             executor.shutdown(wait=True, cancel_futures=True)
     if not missing_chunks(sweep, directory):
-        text = _combined(directory, chunks)
-        if not (results.is_file() and results.read_bytes() == text.encode()):
-            write_atomically(results, text)
+        columns = describe_columns(RESULT_COLUMNS, file="results.csv")
+        for path, text in ((directory / "columns.csv", _csv(columns)),
+                           (results, _combined(directory, chunks))):  # fmt: skip
+            if not (path.is_file() and path.read_bytes() == text.encode()):
+                write_atomically(path, text)
     return load_results(directory)
 
 
