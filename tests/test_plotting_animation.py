@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from formation.plotting import animate_run, animation_html, frame_samples
+from formation.plotting import animate_run, animation_gif, animation_html, frame_samples
 from formation.sim import SimConfig
 from formation.studies.scenario import run_scenario
 from formation.world import field_world
@@ -85,3 +85,51 @@ def test_animate_run_rejects_bad_arguments(lost_middle):
                       record=False)  # fmt: skip
     with pytest.raises(ValueError, match="record=False"):
         animate_run(sc)
+
+
+def test_animate_run_beams_end_at_the_recorded_readings(lost_middle):
+    # Each beam runs from the robot's rim along its sensor's direction out to the reading the
+    # robot had at that sample: its length is the reading, red where it saw something.
+    from formation.sensors import sensor_directions
+
+    res = lost_middle.result
+    anim = animate_run(lost_middle, frames=5, beams=True)
+    k = anim.samples[2]
+    anim._func(k)
+    rays = [c for c in anim.figure.axes[0].collections if c.get_segments()]
+    assert len(rays) == 1
+    segments = np.array(rays[0].get_segments())
+    present = res.present[k, 0]
+    assert len(segments) == 3 * present.sum()
+    d = sensor_directions(res.poses[k, 0][present], sensor=res.config.sensor).reshape(-1, 2)
+    start = np.repeat(res.poses[k, 0][present, :2], 3, axis=0) + res.config.robot_radius * d
+    assert_allclose(segments[:, 0], start)
+    assert_allclose(np.hypot(*(segments[:, 1] - segments[:, 0]).T),
+                    res.ranges[k, 0][present].reshape(-1))  # fmt: skip
+    seen = res.ranges[k, 0][present].reshape(-1) < res.config.sensor.max_range
+    red = np.isclose(rays[0].get_colors()[:, 0], 0.839, atol=0.01)  # tab:red
+    assert seen.any() and (red == seen).all()
+    anim.to_jshtml()
+
+
+def test_animate_run_without_beams_draws_none(lost_middle):
+    anim = animate_run(lost_middle, frames=3)
+    anim._func(anim.samples[1])
+    assert all(not c.get_segments() or not c.get_visible()
+               for c in anim.figure.axes[0].collections)  # fmt: skip
+    anim.to_jshtml()
+
+
+def test_animation_gif_holds_every_frame_at_the_figures_size(lost_middle):
+    import io
+
+    from PIL import Image
+
+    data = animation_gif(animate_run(lost_middle, frames=6, dpi=40), fps=4)
+    with Image.open(io.BytesIO(data)) as im:
+        assert (im.format, im.n_frames, im.size) == ("GIF", 6, (200, 156))
+        assert im.info["duration"] == 250
+    anim = animate_run(lost_middle, frames=2, dpi=20)
+    with pytest.raises(ValueError, match="`fps` must be finite and positive, got 0"):
+        animation_gif(anim, fps=0)
+    anim.to_jshtml()  # rendered (an unrendered animation warns)

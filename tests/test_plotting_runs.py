@@ -44,3 +44,32 @@ def test_plot_runs_rejects_too_few_axes(pair):
     with pytest.raises(ValueError, match="`axes` must hold one entry per scenario \\(2\\), got 1"):
         plot_runs(pair, axes=[ax])
     plt.close("all")
+
+
+def test_run_figure_draws_the_paths_and_every_robots_time_series():
+    from formation.plotting import run_figure
+    from formation.studies.scenario import run_scenario
+
+    sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=4.0))
+    fig = run_figure(sc, every=0, dpi=50)
+    paths, v, omega = fig.axes
+    assert paths.get_title() == "it2 / it2: timeout at 4.0 s"
+    assert (v.get_ylabel(), omega.get_ylabel()) == ("v (px/s)", "omega (rpm)")
+    assert [ln.get_label() for ln in v.lines] == ["leader", "follower"]
+    n = int(sc.result.steps[0]) + 1
+    for i, line in enumerate(v.lines):
+        assert line.get_ydata().tolist() == sc.result.velocity[:n, 0, i, 0].tolist()
+    assert tuple(fig.get_size_inches() * fig.dpi) == (550, 240)
+
+
+def test_world_figure_draws_the_world_and_the_robots_sensors():
+    from formation.plotting import world_figure
+
+    world = load_world("complex")
+    bare = world_figure(world).axes[0]
+    drawn = world_figure(world, poses=[world.start, [30.0, 300.0, 0.0]]).axes[0]
+    assert bare.get_title() == "complex: 500 x 450 px, 4 obstacles, 3 walls"
+    # two robots' discs, and one LineCollection of their 6 sensor axes
+    assert len(drawn.patches) - len(bare.patches) >= 2
+    rays = [c for c in drawn.collections if len(c.get_segments()) == 6]
+    assert len(rays) == 1

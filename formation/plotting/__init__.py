@@ -5,7 +5,7 @@ function takes ``ax=None`` (a new figure when omitted) and returns what it drew;
 :func:`fingerprint` says in a few lines of text what a figure draws, for nbval to compare.
 """
 
-from formation.plotting.animation import animate_run, animation_html, frame_samples
+from formation.plotting.animation import animate_run, animation_gif, animation_html, frame_samples
 from formation.plotting.failure import OUTCOME_COLOURS, plot_disc_view, plot_failure_outcomes
 from formation.plotting.fingerprint import fingerprint, fingerprinted_figures
 from formation.plotting.formations import plot_formation
@@ -18,7 +18,13 @@ from formation.plotting.fuzzy import (
 )
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
-from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_runs, plot_time_series
+from formation.plotting.runs import (
+    EVENT_MARKERS,
+    plot_run,
+    plot_runs,
+    plot_time_series,
+    run_figure,
+)
 from formation.plotting.sweep import (
     NOISE_AXES,
     plot_collisions,
@@ -33,6 +39,7 @@ from formation.plotting.world import (
     draw_sensor_rays,
     draw_trajectories,
     draw_world,
+    world_figure,
 )
 
 __all__: list[str] = [
@@ -40,6 +47,7 @@ __all__: list[str] = [
     "NOISE_AXES",
     "OUTCOME_COLOURS",
     "animate_run",
+    "animation_gif",
     "animation_html",
     "block_diagram_stages",
     "draw_grid",
@@ -68,6 +76,8 @@ __all__: list[str] = [
     "plot_success_rate",
     "plot_time_series",
     "plot_time_to_target",
+    "run_figure",
     "save_sweep_figures",
     "sweep_axis",
+    "world_figure",
 ]

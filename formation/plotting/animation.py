@@ -8,16 +8,20 @@ frame is an image in the page.
 
 import math
 import re
+import tempfile
+from pathlib import Path
 
 import numpy as np
-from matplotlib.animation import FuncAnimation
+from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from formation.plotting.style import ROBOT_COLOURS
 from formation.plotting.world import draw_world
+from formation.sensors import sensor_directions
 
-__all__ = ["animate_run", "animation_html", "frame_samples"]
+__all__ = ["animate_run", "animation_gif", "animation_html", "frame_samples"]
 
 #: Text for matplotlib's player buttons, which otherwise draw Font Awesome icons from a CDN.
 _BUTTON_TEXT = {
@@ -61,13 +65,16 @@ def frame_samples(n_samples, frames):
     return np.unique(np.rint(np.linspace(0, n_samples - 1, min(frames, n_samples))).astype(int))
 
 
-def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50, title=None):
+def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50, title=None,
+                beams=False):  # fmt: skip
     """Animate one run: robots, their trails, and who follows whom, frame by frame.
 
     Each frame shows every robot as its disc with a heading tick (the current leader with a
     thick black rim, a failed robot grey, a crashed robot with a red rim), its path so far,
     and a dashed line from every follower to the robot it follows *at that time*, so a
-    take-over shows as links that move.
+    take-over shows as links that move. With ``beams``, each sensor's axis too, from the rim
+    out to the reading the robot had at that time (red where it saw something, grey at the
+    maximum range or dropped).
 
     Parameters
     ----------
@@ -86,12 +93,14 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
         Resolution of the frames that ``to_jshtml`` embeds, dots per inch (> 0).
     title : str, optional
         Title prefix; the controller kinds by default. The time is appended.
+    beams : bool
+        Draw the range sensors' readings (:attr:`formation.sim.SimResult.ranges`).
 
     Returns
     -------
     matplotlib.animation.FuncAnimation
         The animation; ``.to_jshtml()`` gives the HTML. Its frames are the sample indices
-        ``animation.samples``.
+        ``animation.samples``, its figure ``animation.figure``.
 
     Raises
     ------
@@ -144,6 +153,19 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
              for c in colours]  # fmt: skip
     ticks = [ax.plot([], [], "-", color="k", lw=1.2, zorder=6)[0] for _ in range(k_robots)]
     label = ax.set_title(prefix)
+    sensor = res.config.sensor
+    rays = ax.add_collection(LineCollection([], lw=1.0, zorder=4, visible=beams))
+
+    def draw_beams(k):
+        pose = poses[k]
+        d = sensor_directions(pose, sensor=sensor)  # (N, 3, 2)
+        reach = res.ranges[k, run]
+        seen = (reach < sensor.max_range) & res.valid[k, run].astype(bool)
+        start = pose[:, None, :2] + radius * d
+        shown = np.repeat(res.present[k, run], reach.shape[-1])
+        segments = np.stack([start, start + reach[..., None] * d], axis=-2).reshape(-1, 2, 2)
+        rays.set_segments(segments[shown])
+        rays.set_color(np.where(seen.reshape(-1), "tab:red", "0.55")[shown])
 
     def draw(k):
         t = k * res.dt
@@ -162,13 +184,52 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
             m = int(lidx[i])
             show = m >= 0 and present[i] and present[m]
             links[i].set_data(([x, poses[k, m, 0]], [y, poses[k, m, 1]]) if show else ([], []))
+        if beams:
+            draw_beams(k)
         label.set_text(f"{prefix}, t = {t:.1f} s")
-        return [*trails, *links, *discs, *ticks, label]
+        return [*trails, *links, *discs, *ticks, rays, label]
 
     anim = FuncAnimation(fig, draw, frames=samples.tolist(), interval=interval_ms, blit=False,
                          repeat=False)  # fmt: skip
     anim.samples = samples
+    anim.figure = fig
     return anim
+
+
+def animation_gif(animation, *, fps=10):
+    """Return an animation as the bytes of an animated GIF (Pillow), which any viewer plays.
+
+    Parameters
+    ----------
+    animation : matplotlib.animation.Animation
+        E.g. from :func:`animate_run`; its figure's dpi sets the frames' size.
+    fps : float
+        Frames per second when played, > 0.
+
+    Returns
+    -------
+    bytes
+        The GIF file, looping.
+
+    Raises
+    ------
+    ValueError
+        If ``fps`` is not finite and positive.
+
+    Examples
+    --------
+    >>> from formation.studies.scenario import run_scenario
+    >>> from formation.sim import SimConfig
+    >>> sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=0.5))
+    >>> animation_gif(animate_run(sc, frames=3, dpi=20))[:6]
+    b'GIF89a'
+    """
+    if not (isinstance(fps, int | float) and math.isfinite(fps) and fps > 0):
+        raise ValueError(f"`fps` must be finite and positive, got {fps!r}")
+    with tempfile.TemporaryDirectory() as folder:  # Pillow's writer needs a file name
+        path = Path(folder) / "animation.gif"
+        animation.save(path, writer=PillowWriter(fps=fps))
+        return path.read_bytes()
 
 
 def animation_html(animation):

@@ -7,11 +7,12 @@ import math
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from formation.plotting.style import ROBOT_COLOURS, axes_or_new
 from formation.plotting.world import draw_trajectories, draw_world
 
-__all__ = ["EVENT_MARKERS", "plot_run", "plot_runs", "plot_time_series"]
+__all__ = ["EVENT_MARKERS", "plot_run", "plot_runs", "plot_time_series", "run_figure"]
 
 #: How :func:`plot_run` marks events: kind -> (marker, colour, label).
 EVENT_MARKERS = {
@@ -192,3 +193,47 @@ def plot_time_series(scenario, run=0, robot=0, *, quantities=("v", "omega_rpm"),
         lines.append(line)
     axes[-1].set_xlabel("t (s)")
     return lines
+
+
+def run_figure(scenario, run=0, *, every=40, dpi=100):
+    """Return one run's figure: its paths (:func:`plot_run`) beside each robot's time series.
+
+    The left axes is :func:`plot_run`'s drawing (the paper's trajectory figures); on the right
+    every robot's velocity (px/s) and turn rate (rpm, as in Figs 10-11) over time
+    (:func:`plot_time_series`). The figure is made outside pyplot (nothing to close), for
+    ``savefig``.
+
+    Parameters
+    ----------
+    scenario, run : formation.studies.scenario.Scenario, int
+        A finished scenario (``record=True``) and which run of its batch, as for
+        :func:`plot_run`.
+    every : int
+        Draw the robots' discs on their paths every this many samples (0: none).
+    dpi : float
+        The figure's resolution, dots per inch (it is 11 x 4.8 inches).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three axes: the paths, the velocities and the turn rates.
+
+    Examples
+    --------
+    >>> from formation.studies.scenario import run_scenario
+    >>> from formation.sim import SimConfig
+    >>> sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=2.0))
+    >>> [ax.get_ylabel() for ax in run_figure(sc).axes[1:]]
+    ['v (px/s)', 'omega (rpm)']
+    """
+    fig = Figure(figsize=(11, 4.8), dpi=dpi, layout="constrained")
+    left, right = fig.subfigures(1, 2, width_ratios=(1.1, 1))
+    plot_run(scenario, run, ax=left.add_subplot(), every=every)
+    axes = right.subplots(2, 1, sharex=True)
+    k = scenario.result.poses.shape[2]
+    for robot in range(k):
+        name = "leader" if robot == 0 else (f"follower {robot}" if k > 2 else "follower")
+        plot_time_series(scenario, run, robot, axes=axes, label=name,
+                         color=ROBOT_COLOURS[robot % len(ROBOT_COLOURS)], lw=1.0)  # fmt: skip
+    axes[0].legend(fontsize=7, loc="best")
+    return fig

@@ -6,13 +6,21 @@ axes use the package's frame: x to the right, y up, equal aspect, pixels.
 
 import numpy as np
 from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Polygon, Rectangle, Wedge
 
 from formation import constants
 from formation.plotting.style import axes_or_new
 from formation.sensors import SensorModel, read_ranges, sensor_directions
 
-__all__ = ["draw_grid", "draw_robots", "draw_sensor_rays", "draw_trajectories", "draw_world"]
+__all__ = [
+    "draw_grid",
+    "draw_robots",
+    "draw_sensor_rays",
+    "draw_trajectories",
+    "draw_world",
+    "world_figure",
+]
 
 
 def draw_world(world, ax=None, *, show_target=True, show_start=True, title=None):
@@ -239,3 +247,42 @@ def draw_grid(grid, ax=None, *, title=None):
     if title is not None:
         ax.set_title(title)
     return im
+
+
+def world_figure(world, *, poses=None, dpi=100):
+    """Return a figure of a world with its robots at their start and their sensors' readings.
+
+    Parameters
+    ----------
+    world : formation.world.World
+        The world (:func:`draw_world`).
+    poses : (N, 3) array_like, optional
+        The robots to draw (:func:`draw_robots`, with :func:`draw_sensor_rays`): the leader
+        first. None draws the world alone.
+    dpi : float
+        The figure's resolution, dots per inch (it is 5.5 inches wide).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes, titled with the world's name, size and obstacles. Made outside pyplot
+        (nothing to close), for ``savefig``.
+
+    Examples
+    --------
+    >>> from formation.world import load_world
+    >>> world_figure(load_world("six-obstacles")).axes[0].get_title()
+    'six-obstacles: 500 x 450 px, 6 obstacles'
+    """
+    fig = Figure(figsize=(5.5, 5.5 * world.height / world.width + 0.5), dpi=dpi,
+                 layout="constrained")  # fmt: skip
+    ax = fig.add_subplot()
+    n = len(world.polygons) + len(world.circles)
+    walls = f", {len(world.walls)} walls" if world.walls else ""
+    title = f"{world.name}: {world.width:g} x {world.height:g} px, {n} obstacles{walls}"
+    draw_world(world, ax=ax, title=title)
+    if poses is not None:
+        poses = np.atleast_2d(np.asarray(poses, dtype=float))
+        draw_sensor_rays(world, poses, ax=ax)
+        draw_robots(poses, ax=ax)
+    return fig
