@@ -9,13 +9,21 @@ same arguments give the same files, byte for byte. A bad argument exits with sta
 and a one-line message naming it; a finished command exits 0 whether or not the robots
 succeeded.
 
+Beside every table it writes (``summary.csv``, ``trajectory.csv``, a sweep's
+``results.csv``) the command line writes ``columns.csv``: each column's file, name, unit and
+meaning, from :data:`formation.studies.scenario.COLUMN_DESCRIPTIONS`.
+
 ``python -m formation sweep CONFIG.toml --out DIR`` runs a sweep (:mod:`formation.studies.sweep`)
-on
-a local process pool with a progress bar; run again, it finishes the missing chunks. An
+on a local process pool with a progress bar; run again, it finishes the missing chunks. An
 interrupted sweep (Ctrl-C) keeps its finished chunks and exits 130. ``python -m formation
-plot DIR`` writes a sweep's standard figures into DIR as PNG files. ``python -m formation
-grids GRIDS.toml`` runs the robustness grids of a grid file in full and stores their tables
-beside it (:mod:`formation.studies.stored`).
+plot DIR`` draws a folder: a sweep folder's standard figures, or one run of a run folder
+(``--run K``) as ``DIR/plot-run-K.png``; ``python -m formation animate DIR`` writes a run
+of a run folder as an animated GIF (or HTML), ``DIR/animation-run-K.gif``. Both re-simulate
+the run from ``run.json``'s options (the same options give the same bytes) and refuse to
+draw when the result differs from the tables stored beside it. ``python -m formation
+worlds`` lists the worlds and ``python -m formation worlds NAME --out FILE.png`` draws one.
+``python -m formation grids GRIDS.toml`` runs the robustness grids of a grid file in full
+and stores their tables beside it (:mod:`formation.studies.stored`).
 """
 
 import argparse
@@ -24,6 +32,7 @@ import io
 import json
 import math
 import os
+import re
 import sys
 from pathlib import Path
 
@@ -31,6 +40,7 @@ from formation._version import __version__
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.fuzzy import RULE_READINGS
 from formation.sim.config import SEED_LIMIT, SHAPES
+from formation.world import world_names
 
 __all__ = ["build_parser", "main", "run_in_process"]
 
@@ -74,6 +84,12 @@ def _out_folder(text):
     return Path(text)
 
 
+def _out_file(text):
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a file, got ''")
+    return Path(text)
+
+
 def _non_negative(text):
     try:
         value = float(text)
@@ -91,6 +107,26 @@ def _positive(text):
     return value
 
 
+def _bounded_int(low, high):
+    """An argparse type: an int in [low, high]."""
+
+    def check(text):
+        value = _integer(text, minimum=low, what=f"an integer from {low} to {high}")
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be an integer from {low} to {high}, "
+                                             f"got {text!r}")  # fmt: skip
+        return value
+
+    return check
+
+
+def _known_worlds() -> str:
+    try:
+        return ", ".join(world_names())
+    except OSError:  # the data folder is unreadable: `worlds` will say so
+        return "see python -m formation worlds"
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``python -m formation``."""
     parser = _Parser(
@@ -103,7 +139,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument(
         "--env",
         required=True,
-        help="environment name (e.g. six-obstacles) or path to a .toml file",
+        help=f"world name ({_known_worlds()}; python -m formation worlds describes them) "
+        "or path to a .toml world file",
     )
     run.add_argument("--leader", required=True, choices=LEADER_KINDS, help="leader controller")
     run.add_argument(
@@ -159,6 +196,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help=f"formation, one of {', '.join(SHAPES)} (default column)")  # fmt: skip
     run.add_argument("--followers", type=_non_negative_int, default=1, metavar="N",
                      help="number of followers (default 1)")  # fmt: skip
+    run.add_argument("--no-progress", action="store_true",
+                     help="no progress bar (none off a terminal either)")  # fmt: skip
     run.set_defaults(subparser=run)
 
     sweep = sub.add_parser("sweep", help="run a sweep file's configurations by seeds, resumably")
@@ -191,16 +230,53 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--no-progress", action="store_true", help="no progress bar")
     sweep.set_defaults(subparser=sweep)
 
-    plot = sub.add_parser("plot", help="write a sweep folder's standard figures (PNG)")
-    plot.add_argument("directory", type=Path, metavar="DIR", help="sweep folder")
+    plot = sub.add_parser("plot", help="draw a run folder's run, or a sweep folder's standard "
+                                       "figures (PNG, written into the folder)")  # fmt: skip
+    plot.add_argument("directory", type=Path, metavar="DIR",
+                      help="a run folder (of `run`) or a sweep folder (of `sweep`)")  # fmt: skip
     plot.add_argument(
         "--x",
         default=None,
         metavar="FIELD",
-        help="x axis: sensor_noise, sensor_dropout, actuator_noise or fou_scale "
+        help="sweep folder: x axis, sensor_noise, sensor_dropout, actuator_noise or fou_scale "
         "(default: the first that varies)",
     )
+    plot.add_argument("--run", type=_non_negative_int, default=0, metavar="K",
+                      help="run folder: which run of the batch (default 0); re-simulated from "
+                           "run.json's options")  # fmt: skip
+    plot.add_argument("--every", type=_non_negative_int, default=40, metavar="N",
+                      help="run folder: draw the robots on their paths every N samples "
+                           "(default 40; 0: none)")  # fmt: skip
     plot.set_defaults(subparser=plot)
+
+    animate = sub.add_parser("animate", help="animate a run folder's run (GIF or HTML, "
+                                             "written into the folder)")  # fmt: skip
+    animate.add_argument("directory", type=Path, metavar="DIR", help="a run folder (of `run`)")
+    animate.add_argument("--run", type=_non_negative_int, default=0, metavar="K",
+                         help="which run of the batch (default 0); re-simulated from "
+                              "run.json's options")  # fmt: skip
+    animate.add_argument("--frames", type=_bounded_int(2, 600), default=80, metavar="N",
+                         help="frames, spread over the run (2-600, default 80)")  # fmt: skip
+    animate.add_argument("--fps", type=_bounded_int(1, 50), default=10,
+                         help="frames per second when played (1-50, default 10)")  # fmt: skip
+    animate.add_argument("--dpi", type=_bounded_int(30, 200), default=100,
+                         help="resolution: the frames are 5 x dpi pixels wide (30-200, "
+                              "default 100)")  # fmt: skip
+    animate.add_argument("--format", choices=("gif", "html"), default="gif",
+                         help="gif (any image viewer or browser) or html (a player page, no "
+                              "network; default gif)")  # fmt: skip
+    animate.add_argument("--no-beams", action="store_true",
+                         help="do not draw the range sensors' readings")  # fmt: skip
+    animate.set_defaults(subparser=animate)
+
+    worlds = sub.add_parser("worlds", help="list the worlds, or draw one (--out FILE.png)")
+    worlds.add_argument("name", nargs="?", default=None, metavar="NAME",
+                        help="a world's name or a .toml world file: describe it (and draw it "
+                             "with --out)")  # fmt: skip
+    worlds.add_argument("--out", type=_out_file, default=None, metavar="FILE.png",
+                        help="draw the world, its robots at their start and their sensors' "
+                             "readings into this PNG file")  # fmt: skip
+    worlds.set_defaults(subparser=worlds)
 
     grids = sub.add_parser("grids", help="run a grid file's robustness grids in full and store "
                                          "their tables (formation.studies.stored)")  # fmt: skip
@@ -235,16 +311,72 @@ def _scenario_error(err) -> str:
     return text
 
 
-#: The files of a run folder; a folder holding anything else is never replaced.
-RUN_FILES = ("run.json", "summary.csv", "trajectory.csv")
+#: The files ``run`` writes into a run folder (together, in one step).
+RUN_FILES = ("run.json", "summary.csv", "trajectory.csv", "columns.csv")
+#: What ``plot`` and ``animate`` add to a run folder, for its run K; ``run`` replaces them with
+#: the rest (a drawing of another run's outputs would be stale).
+_DRAWN = re.compile(r"(plot-run-\d+\.png|animation-run-\d+\.(gif|html))")
 _RECORDED = ("env", "leader", "follower", "runs", "seed", "sensor_noise", "actuator_noise",
              "leader_fails_at", "leader_failure", "rules", "no_takeover", "t_max", "formation",
              "followers")  # fmt: skip
 
 
+def _in_run_folder(name) -> bool:
+    """Whether a file of this name belongs in a run folder (the folder stays replaceable)."""
+    return name in RUN_FILES or _DRAWN.fullmatch(name) is not None
+
+
 def _run_options(args) -> dict:
     """What ``run.json`` records: every option but where the files go."""
     return {name: getattr(args, name) for name in _RECORDED}
+
+
+def _scenario(options, parser, where=""):
+    """The Scenario of ``run``'s options; a bad one is a one-line error (after ``where``)."""
+    from formation.studies.scenario import Scenario
+
+    o = options
+    try:
+        return Scenario(
+            env=o["env"], leader=o["leader"], follower=o["follower"],
+            sensor_noise=o["sensor_noise"], actuator_noise=o["actuator_noise"],
+            leader_fails_at=o["leader_fails_at"], leader_failure=o["leader_failure"],
+            rules=o["rules"], takeover=not o["no_takeover"], n_followers=o["followers"],
+            shape=o["formation"], t_max=o["t_max"],
+        )  # fmt: skip
+    except (TypeError, ValueError) as err:  # the same message as sweep files and the API
+        parser.error(where + _scenario_error(err))
+
+
+def _simulate(scenario, options, parser, seeds, *, record, where="", on_step=None):
+    """``scenario.run(seeds)``; a refusal is a one-line error naming the option."""
+    try:
+        return scenario.run(seeds, record=record, on_step=on_step)
+    except ValueError as err:  # a malformed environment file, or a bad combination
+        if "`start_poses`" in str(err):  # the formation does not fit the world at its start
+            shape, n, env = options["formation"], options["followers"], options["env"]
+            parser.error(f"{where}argument --followers: the {shape} of {n} does not fit "
+                         f"{env!r}: {err}")  # fmt: skip
+        # the limits of a run and a batch (Scenario.run checks them before anything runs)
+        text = f"argument --env: {err}" if ".toml" in str(err) else _scenario_error(err)
+        parser.error(where + text)
+
+
+def _csv(frame) -> str:
+    return frame.to_csv(index=False, lineterminator="\n")
+
+
+def _columns_csv(columns) -> str:
+    """``columns.csv``: the file, name, unit and meaning of every column of every file.
+
+    ``columns`` maps a file's name to its columns, in order.
+    """
+    import pandas as pd
+
+    from formation.studies.scenario import describe_columns
+
+    return _csv(pd.concat([describe_columns(c, file=name) for name, c in columns.items()],
+                          ignore_index=True))  # fmt: skip
 
 
 def _check_out(args, parser, options):
@@ -264,7 +396,7 @@ def _check_out(args, parser, options):
     names = sorted(p.name for p in out.iterdir())
     if not names:
         return
-    others = [n for n in names if n not in RUN_FILES]
+    others = [n for n in names if not _in_run_folder(n)]
     if others:
         parser.error(f"argument --out: {str(out)!r} holds files that are not a run's outputs "
                      f"({', '.join(others[:3])}{', ...' if len(others) > 3 else ''}); "
@@ -280,41 +412,43 @@ def _check_out(args, parser, options):
         parser.error(f"argument --out: {str(out)!r} holds {what}; pass --replace to replace them")
 
 
+def _step_bar(args, scenario):
+    """A progress bar over control steps on stderr when it is a terminal (None otherwise)."""
+    if args.no_progress or not sys.stderr.isatty():
+        return None
+    try:
+        n_steps = scenario.sim_config().n_steps_max
+    except ValueError:  # too long a run: Scenario.run refuses it, naming the option
+        return None
+    from tqdm import tqdm  # a display, imported only when one is shown
+
+    return tqdm(total=n_steps, unit="step", file=sys.stderr, dynamic_ncols=True,
+                desc=f"{args.runs} run(s)", leave=False)  # fmt: skip
+
+
 def _run(args, parser) -> int:
     from formation.studies._execution import write_folder_atomically
-    from formation.studies.scenario import Scenario
 
-    try:
-        scenario = Scenario(
-            env=args.env, leader=args.leader, follower=args.follower,
-            sensor_noise=args.sensor_noise, actuator_noise=args.actuator_noise,
-            leader_fails_at=args.leader_fails_at, leader_failure=args.leader_failure,
-            rules=args.rules, takeover=not args.no_takeover, n_followers=args.followers,
-            shape=args.formation, t_max=args.t_max,
-        )  # fmt: skip
-    except (TypeError, ValueError) as err:  # the same message as sweep files and the API
-        parser.error(_scenario_error(err))
+    options = _run_options(args)
+    scenario = _scenario(options, parser)
     if args.seed + args.runs > SEED_LIMIT:
         parser.error(f"argument --runs: seeds {args.seed}..{args.seed + args.runs - 1} go "
                      "beyond 2**63 - 1")  # fmt: skip
-    options = _run_options(args)
     _check_out(args, parser, options)
+    bar = _step_bar(args, scenario)
     try:
-        result = scenario.run(range(args.seed, args.seed + args.runs), record=args.runs == 1)
-    except ValueError as err:  # a malformed environment file, or a bad combination
-        if "`start_poses`" in str(err):  # the formation does not fit the world at its start
-            parser.error(f"argument --followers: the {args.formation} of {args.followers} "
-                         f"does not fit {args.env!r}: {err}")  # fmt: skip
-        # the limits of a run and a batch (Scenario.run checks them before anything runs)
-        parser.error(f"argument --env: {err}" if ".toml" in str(err) else _scenario_error(err))
+        result = _simulate(scenario, options, parser, range(args.seed, args.seed + args.runs),
+                           record=args.runs == 1,
+                           on_step=None if bar is None else lambda k: bar.update())  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
     out = args.out
-
-    def csv(frame):
-        return frame.to_csv(index=False, lineterminator="\n")
-
-    files = {"summary.csv": csv(result.summary())}
+    tables = {"summary.csv": result.summary()}
     if args.runs == 1:
-        files["trajectory.csv"] = csv(result.trajectory(0))
+        tables["trajectory.csv"] = result.trajectory(0)
+    files = {name: _csv(table) for name, table in tables.items()}
+    files["columns.csv"] = _columns_csv({name: t.columns for name, t in tables.items()})
     record = {"command": "python -m formation run", "formation": __version__,
               "options": options, "files": sorted(files)}  # fmt: skip
     files["run.json"] = json.dumps(record, indent=1) + "\n"
@@ -323,7 +457,7 @@ def _run(args, parser) -> int:
         write_folder_atomically(out, files)
     except OSError as err:
         parser.error(f"argument --out: cannot write to {str(out)!r}: {err.strerror or err}")
-    s = result.summary()
+    s = tables["summary.csv"]
     print(f"{args.runs} run(s) of {args.env}: {int(s.arrived.sum())} reached the target; "
           f"wrote {out / 'summary.csv'}")  # fmt: skip
     return 0
@@ -372,7 +506,97 @@ def _sweep(args, parser) -> int:
     return 0
 
 
+def _folder_kind(directory, parser) -> str:
+    """``"run"`` or ``"sweep"``, by the files a folder holds; else a one-line error."""
+    if (directory / "manifest.csv").is_file():
+        return "sweep"
+    if (directory / "run.json").is_file():
+        return "run"
+    what = "holds neither run.json nor manifest.csv" if directory.is_dir() else "is not a folder"
+    parser.error(f"argument DIR: {str(directory)!r} {what}: give a run folder (of `run`) or a "
+                 "sweep folder (of `sweep`)")  # fmt: skip
+
+
+def _replay(directory, run, parser):
+    """Run K of a run folder, re-simulated from its run.json and checked against its tables.
+
+    A run is byte-reproducible from its options, so the run is simulated again (seed
+    ``seed + K``, alone: a run does not depend on its batch) with its trajectories kept; its
+    summary row must be the stored ``summary.csv``'s row K, and for a single run its
+    trajectory the stored ``trajectory.csv``, or nothing is drawn.
+    """
+    from formation._data import read_input
+
+    record_path = directory / "run.json"
+    try:
+        record = json.loads(read_input(record_path, "run record"))
+        options = record["options"]
+        if set(options) != set(_RECORDED):
+            raise ValueError("options")
+    except (ValueError, KeyError, TypeError) as err:
+        parser.error(f"argument DIR: {str(record_path)!r} is not a run record of `run` "
+                     f"({_one_line(err)})")  # fmt: skip
+    runs = options["runs"]
+    if not (isinstance(runs, int) and 0 <= run < runs):
+        parser.error(f"argument --run: must be from 0 to {runs - 1} (the folder holds {runs} "
+                     f"run(s)), got {run}")  # fmt: skip
+    where = f"argument DIR: {str(record_path)!r} holds options that do not run now: "
+    scenario = _scenario(options, parser, where)
+    result = _simulate(scenario, options, parser, [options["seed"] + run], record=True,
+                       where=where)  # fmt: skip
+    stale = f"argument DIR: {str(directory)!r}"
+    try:
+        stored = read_input(directory / "summary.csv", "run summary").decode().splitlines()
+        trajectory = directory / "trajectory.csv"
+        traj = read_input(trajectory, "trajectory") if trajectory.exists() else None
+    except (ValueError, UnicodeDecodeError) as err:
+        parser.error(f"{stale}: {_one_line(err)}")
+    mine = _csv(result.summary().assign(run=run)).splitlines()
+    if len(stored) != runs + 1 or stored[0] != mine[0] or stored[run + 1] != mine[1]:
+        parser.error(f"{stale}: summary.csv's run {run} is not what run.json's options give "
+                     f"now (made by formation {record.get('formation')}, this is "
+                     f"{__version__}); rerun `run` with them")  # fmt: skip
+    if traj is not None and traj != _csv(result.trajectory(0)).encode():
+        parser.error(f"{stale}: trajectory.csv is not what run.json's options give now; rerun "
+                     "`run` with them")  # fmt: skip
+    return options, result
+
+
+def _write_into(directory, name, data, parser, option="DIR"):
+    """Write one file into a folder atomically; a failure is a one-line error naming ``option``."""
+    from formation.studies._execution import write_atomically
+
+    path = directory / name
+    try:
+        write_atomically(path, data)
+    except OSError as err:
+        parser.error(f"argument {option}: cannot write {str(path)!r}: {err.strerror or err}")
+    return path
+
+
+def _png(figure) -> bytes:
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png")
+    return buffer.getvalue()
+
+
 def _plot(args, parser) -> int:
+    if _folder_kind(args.directory, parser) == "sweep":
+        return _plot_sweep(args, parser)
+    if args.x is not None:
+        parser.error("argument --x: only for a sweep folder; this is a run folder")
+    from formation.plotting import run_figure
+
+    options, result = _replay(args.directory, args.run, parser)
+    path = _write_into(args.directory, f"plot-run-{args.run}.png",
+                       _png(run_figure(result, every=args.every)), parser)  # fmt: skip
+    s = result.summary().iloc[0]
+    print(f"run {args.run} (seed {options['seed'] + args.run}) of {options['env']}: "
+          f"{s.outcome} after {s.steps} steps; wrote {path}")  # fmt: skip
+    return 0
+
+
+def _plot_sweep(args, parser) -> int:
     from formation.plotting.sweep import NOISE_AXES, save_sweep_figures
     from formation.studies.sweep import SweepDirectoryError, load_results, read_manifest
 
@@ -390,6 +614,74 @@ def _plot(args, parser) -> int:
     note = f" (partial: {missing} of {len(manifest)} chunks missing)" if missing else ""
     print(f"{len(table)} runs{note}: wrote " + ", ".join(str(p) for p in paths))
     return 0
+
+
+def _animate(args, parser) -> int:
+    if _folder_kind(args.directory, parser) != "run":
+        parser.error(f"argument DIR: {str(args.directory)!r} is a sweep folder; animate a run "
+                     "folder (of `run`)")  # fmt: skip
+    from formation.plotting import animate_run, animation_gif, animation_html
+
+    options, result = _replay(args.directory, args.run, parser)
+    anim = animate_run(result, frames=args.frames, dpi=args.dpi, interval_ms=1000 / args.fps,
+                       beams=not args.no_beams)  # fmt: skip
+    if args.format == "gif":
+        data = animation_gif(anim, fps=args.fps)
+    else:
+        data = animation_html(anim)
+    path = _write_into(args.directory, f"animation-run-{args.run}.{args.format}", data, parser)
+    width, height = (round(v * args.dpi) for v in anim.figure.get_size_inches())
+    print(f"run {args.run} (seed {options['seed'] + args.run}) of {options['env']}: "
+          f"{len(anim.samples)} frames of {width} x {height} px at {args.fps} per second; "
+          f"wrote {path}")  # fmt: skip
+    return 0
+
+
+def _worlds(args, parser) -> int:
+    from formation.world import load_world
+
+    if args.name is None:
+        if args.out is not None:
+            parser.error("argument --out: name the world to draw (python -m formation worlds "
+                         "NAME --out FILE.png)")  # fmt: skip
+        head = (f"{'world':<16}{'size (px)':>11}{'obstacles':>11}{'walls':>7}  "
+                f"{'start (x, y, heading)':<24}target (x, y, radius)")  # fmt: skip
+        print("\n".join([head, *(_world_line(load_world(n)) for n in world_names())]))
+        return 0
+    if not args.name.endswith(".toml") and args.name not in world_names():
+        parser.error(f"argument NAME: must be one of {', '.join(world_names())} or a .toml "
+                     f"world file, got {args.name!r}")  # fmt: skip
+    try:
+        world = load_world(args.name)
+    except (ValueError, KeyError, OSError) as err:
+        parser.error(f"argument NAME: {_one_line(err)}")
+    if args.out is None:
+        print(_world_line(world))
+        return 0
+    if args.out.suffix.lower() != ".png":
+        parser.error(f"argument --out: must end in .png, got {str(args.out)!r}")
+    from formation.plotting import world_figure
+    from formation.sim import Formation
+    from formation.studies._execution import write_atomically
+
+    starts = Formation.from_world(world, 1).start_poses(world.start)
+    try:
+        write_atomically(args.out, _png(world_figure(world, poses=starts)))
+    except OSError as err:
+        parser.error(f"argument --out: cannot write {str(args.out)!r}: {err.strerror or err}")
+    print(f"{_world_line(world)}\nwrote {args.out}")
+    return 0
+
+
+def _world_line(world) -> str:
+    """One line of ``worlds``: name, size, obstacles, walls, start and target."""
+    x, y, th = world.start
+    tx, ty = world.target
+    size = f"{world.width:g} x {world.height:g}"
+    n = len(world.polygons) + len(world.circles)
+    start = f"({x:g}, {y:g}, {math.degrees(th):g} deg)"
+    return (f"{world.name:<16}{size:>11}{n:>11}{len(world.walls):>7}  {start:<24}"
+            f"({tx:g}, {ty:g}, {world.target_radius:g})")  # fmt: skip
 
 
 def _grids(args, parser) -> int:
@@ -450,6 +742,10 @@ def main(argv: list[str] | None = None) -> int:
         return _sweep(args, args.subparser)
     if args.command == "plot":
         return _plot(args, args.subparser)
+    if args.command == "animate":
+        return _animate(args, args.subparser)
+    if args.command == "worlds":
+        return _worlds(args, args.subparser)
     if args.command == "grids":
         return _grids(args, args.subparser)
     parser.print_help()

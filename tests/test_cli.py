@@ -183,11 +183,12 @@ def test_rerun_of_the_same_command_replaces_its_own_outputs(tmp_path):
     out = tmp_path / "o"
     assert _run(out, "--t-max", "2").returncode == 0
     first = _files(out)
-    assert set(first) == {"run.json", "summary.csv", "trajectory.csv"}
+    assert set(first) == {"run.json", "summary.csv", "trajectory.csv", "columns.csv"}
     assert _run(out, "--t-max", "2").returncode == 0
     assert _files(out) == first
     record = json.loads(first["run.json"])
     assert record["options"]["t_max"] == 2.0 and record["files"] == [
+        "columns.csv",
         "summary.csv",
         "trajectory.csv",
     ]
@@ -205,7 +206,8 @@ def test_another_command_into_a_run_folder_is_refused_unless_replace(tmp_path):
     assert _files(out) == before  # untouched
     assert _run(out, "--runs", "2", "--t-max", "2", "--replace").returncode == 0
     after = _files(out)
-    assert set(after) == {"run.json", "summary.csv"}  # the single run's trajectory went with it
+    # the single run's trajectory went with it
+    assert set(after) == {"run.json", "summary.csv", "columns.csv"}
     assert len(pd.read_csv(out / "summary.csv")) == 2
     assert json.loads(after["run.json"])["options"]["runs"] == 2
 
@@ -362,3 +364,241 @@ def test_ctrl_c_during_start_up_exits_130_without_a_traceback():
     _, err = proc.communicate(timeout=120)
     assert proc.returncode in (0, 130), (proc.returncode, err)  # 0: --help won the race
     assert "Traceback" not in err
+
+
+# --- issue 16: self-describing outputs --------------------------------------------------
+
+
+def test_every_column_the_package_writes_is_described():
+    # A new column without an entry in COLUMN_DESCRIPTIONS fails here.
+    from formation.sim import SimConfig
+    from formation.studies.scenario import COLUMN_DESCRIPTIONS, run_scenario
+    from formation.studies.sweep import RESULT_COLUMNS
+
+    sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=1.0))
+    written = [*SUMMARY_COLUMNS, *sc.summary().columns, *sc.trajectory(0).columns,
+               *RESULT_COLUMNS, *sc.result.summary().columns]  # fmt: skip
+    missing = sorted(set(written) - set(COLUMN_DESCRIPTIONS))
+    assert not missing, f"columns without a description: {missing}"
+    for name, (unit, meaning) in COLUMN_DESCRIPTIONS.items():
+        assert isinstance(unit, str) and len(meaning) > 10, name
+
+
+def test_describe_columns_refuses_an_undescribed_column():
+    from formation.studies.scenario import describe_columns
+
+    with pytest.raises(ValueError, match=r"\['speed_kmh'\] have no entry"):
+        describe_columns(["seed", "speed_kmh"])
+
+
+def test_run_folder_columns_file_lists_each_files_header_in_order(tmp_path):
+    assert _run(tmp_path / "o", "--t-max", "2").returncode == 0
+    cols = pd.read_csv(tmp_path / "o" / "columns.csv", keep_default_na=False)
+    assert list(cols.columns) == ["file", "name", "unit", "meaning"]
+    for name in ("summary.csv", "trajectory.csv"):
+        header = (tmp_path / "o" / name).read_text().splitlines()[0].split(",")
+        assert cols[cols.file == name].name.tolist() == header
+    units = dict(zip(cols.name, cols.unit, strict=False))
+    assert (units["max_abs_omega_rpm"], units["omega"], units["data_total"]) == (
+        "rpm", "rad/s", "count")  # fmt: skip
+
+
+def test_rpm_columns_are_the_simulators_rad_s_columns_times_60_over_2pi():
+    # One quantity, two names a unit apart: the relation COLUMN_DESCRIPTIONS states.
+    import math
+
+    from formation.sim import SimConfig
+    from formation.studies.scenario import COLUMN_DESCRIPTIONS, run_scenario
+
+    sc = run_scenario("four-obstacles", leader="it2", follower="it2",
+                      config=SimConfig(t_max=30.0))  # fmt: skip
+    ours, sim = sc.summary().iloc[0], sc.result.summary().iloc[0]
+    assert ours.max_abs_omega_rpm > 1  # the robots turned
+    for rpm, rad_s in (("max_abs_omega_rpm", "max_abs_omega_rad_s"),
+                       ("omega_total_variation_rpm", "omega_total_variation_rad_s")):  # fmt: skip
+        assert ours[rpm] == pytest.approx(sim[rad_s] * 60 / (2 * math.pi), rel=1e-12)
+        assert rad_s in COLUMN_DESCRIPTIONS[rpm][1] and rpm in COLUMN_DESCRIPTIONS[rad_s][1]
+    assert ours.data_total == sim.steps and ours.env == sim.world
+
+
+def test_sweep_folder_has_a_columns_file_for_results(tmp_path):
+    from formation.studies.sweep import RESULT_COLUMNS
+
+    text = "[sweep]\nname = 's'\nseeds = 1\n[base]\nenv = 'open'\nleader = 'it2'\n"
+    (tmp_path / "s.toml").write_text(text + "follower = 'it2'\nt_max = 1.0\n")
+    result = _cli("sweep", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out"),
+                  "--workers", "1", "--no-progress")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    cols = pd.read_csv(tmp_path / "out" / "columns.csv", keep_default_na=False)
+    header = (tmp_path / "out" / "results.csv").read_text().splitlines()[0].split(",")
+    assert cols.name.tolist() == header == list(RESULT_COLUMNS)
+    assert set(cols.file) == {"results.csv"}
+
+
+# --- issue 16: the command line shows things ---------------------------------------------
+
+
+def _png_size(data):
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
+
+
+def test_plot_draws_a_single_run_folder_and_the_folder_stays_replaceable(tmp_path):
+    out = tmp_path / "o"
+    assert _run(out, "--t-max", "20").returncode == 0
+    result = _cli("plot", str(out))
+    assert result.returncode == 0, result.stderr
+    png = out / "plot-run-0.png"
+    assert result.stdout.strip().endswith(f"wrote {png}")
+    assert _png_size(png.read_bytes()) == (1100, 480)
+    again = _run(out, "--t-max", "20")  # the same run: the drawing does not make it refuse
+    assert again.returncode == 0, again.stderr
+    assert set(_files(out)) == {"run.json", "summary.csv", "trajectory.csv", "columns.csv"}
+    other = _run(out, "--t-max", "10")  # another run: refused without --replace, as before
+    assert other.returncode == 2 and "--replace" in other.stderr
+
+
+def test_plot_redraws_run_k_of_a_batch_and_checks_it_against_the_table(tmp_path):
+    out = tmp_path / "o"
+    assert _run(out, "--runs", "2", "--seed", "4", "--sensor-noise", "2",
+                "--t-max", "20").returncode == 0  # fmt: skip
+    drawn = _cli("plot", str(out), "--run", "1", "--every", "0")
+    assert drawn.returncode == 0, drawn.stderr
+    assert "run 1 (seed 5) of open" in drawn.stdout and (out / "plot-run-1.png").is_file()
+    beyond = _cli("plot", str(out), "--run", "2")
+    assert beyond.returncode == 2 and beyond.stderr.strip() == (
+        "python -m formation plot: error: argument --run: must be from 0 to 1 (the folder "
+        "holds 2 run(s)), got 2")  # fmt: skip
+    lines = (out / "summary.csv").read_text().splitlines()
+    lines[2] = lines[2].replace(",open,", ",open,", 1).replace("False", "True", 1)
+    (out / "summary.csv").write_text("\n".join(lines) + "\n")
+    stale = _cli("plot", str(out), "--run", "1")
+    line = stale.stderr.strip()
+    assert stale.returncode == 2 and len(line.splitlines()) == 1, line
+    assert "summary.csv's run 1 is not what run.json's options give" in line
+
+
+def test_plot_refuses_a_folder_that_is_neither_run_nor_sweep(tmp_path):
+    from formation.cli import run_in_process
+
+    (tmp_path / "d").mkdir()
+    for folder, what in ((tmp_path / "d", "holds neither run.json nor manifest.csv"),
+                         (tmp_path / "nowhere", "is not a folder")):  # fmt: skip
+        for command in ("plot", "animate"):
+            code, err = run_in_process([command, str(folder)])
+            line = err.strip()
+            assert code == 2 and len(line.splitlines()) == 1 and what in line, line
+    (tmp_path / "d" / "run.json").write_text("{}")
+    code, err = run_in_process(["plot", str(tmp_path / "d")])
+    assert code == 2 and "is not a run record of `run`" in err, err
+
+
+def test_animate_writes_a_gif_of_bounded_frames_into_the_run_folder(tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "o"
+    assert _run(out, "--t-max", "20").returncode == 0
+    result = _cli("animate", str(out), "--frames", "12", "--fps", "5", "--dpi", "60")
+    assert result.returncode == 0, result.stderr
+    gif = out / "animation-run-0.gif"
+    assert "12 frames of 300 x 294 px at 5 per second" in result.stdout
+    with Image.open(gif) as im:
+        assert (im.format, im.n_frames, im.size) == ("GIF", 12, (300, 294))
+        assert im.info["duration"] == 200  # ms per frame at 5 fps
+    html = _cli("animate", str(out), "--format", "html", "--frames", "3", "--dpi", "30")
+    assert html.returncode == 0, html.stderr
+    page = (out / "animation-run-0.html").read_text()
+    assert page.count("data:image/png;base64") == 3 and "https:" not in page
+    assert _run(out, "--t-max", "20").returncode == 0  # still a replaceable run folder
+
+
+@pytest.mark.parametrize(
+    ("args", "named"),
+    [(["--fps", "0"], "--fps"), (["--frames", "10000"], "--frames"), (["--dpi", "9"], "--dpi"),
+     (["--format", "mp4"], "--format"), (["--run", "-1"], "--run")],
+    ids=["fps", "frames", "dpi", "format", "run"],
+)  # fmt: skip
+def test_animate_bad_option_exits_two_naming_it(tmp_path, args, named):
+    from formation.cli import run_in_process
+
+    code, err = run_in_process(["animate", str(tmp_path), *args])
+    line = err.strip()
+    assert code == 2 and len(line.splitlines()) == 1 and named in line, line
+
+
+def test_worlds_lists_every_world_with_its_size_and_target():
+    from formation.world import load_world, world_names
+
+    result = _cli("worlds")
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.strip().splitlines()
+    assert lines[0].split()[:3] == ["world", "size", "(px)"]
+    assert [line.split()[0] for line in lines[1:]] == world_names()
+    w = load_world("complex")
+    row = next(line for line in lines if line.startswith("complex "))
+    assert row.split()[1:7] == ["500", "x", "450", str(len(w.polygons) + len(w.circles)),
+                                str(len(w.walls)), "(100,"]  # fmt: skip
+    assert row.endswith(f"({w.target[0]:g}, {w.target[1]:g}, 20)")
+
+
+def test_worlds_draws_one_world_and_refuses_bad_names(tmp_path):
+    from formation.cli import run_in_process
+
+    result = _cli("worlds", "six-obstacles", "--out", str(tmp_path / "w.png"))
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.strip().endswith(f"wrote {tmp_path / 'w.png'}")
+    assert _png_size((tmp_path / "w.png").read_bytes()) == (550, 545)
+    for argv, named in ((["worlds", "moon"], "argument NAME: must be one of circle"),
+                        (["worlds", "open", "--out", str(tmp_path / "w.jpg")], "--out"),
+                        (["worlds", "--out", str(tmp_path / "x.png")], "--out")):  # fmt: skip
+        code, err = run_in_process(argv)
+        line = err.strip()
+        assert code == 2 and len(line.splitlines()) == 1 and named in line, line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["w.png"]
+
+
+def test_run_help_lists_the_world_names():
+    from formation.world import world_names
+
+    text = " ".join(_cli("run", "--help").stdout.split())
+    assert f"world name ({', '.join(world_names())};" in text
+
+
+def _run_on_a_terminal(out, *extra):
+    """The command with its stderr on a pseudo-terminal: (exit status, what it showed)."""
+    import fcntl
+    import os
+    import pty
+    import struct
+    import termios
+
+    leader, follower = pty.openpty()
+    # 24 rows, 100 columns: a new pty has size 0 x 0, where tqdm draws nothing
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    proc = subprocess.Popen([sys.executable, "-m", "formation", "run", "--env", "open",
+                             "--leader", "it2", "--follower", "it2", "--out", str(out),
+                             "--t-max", "20", "--runs", "2", *extra],
+                            stdout=subprocess.DEVNULL, stderr=follower)  # fmt: skip
+    os.close(follower)
+    shown = b""
+    while True:
+        try:
+            chunk = os.read(leader, 4096)
+        except OSError:  # the command closed the terminal
+            break
+        if not chunk:
+            break
+        shown += chunk
+    os.close(leader)
+    return proc.wait(timeout=600), shown.decode(errors="replace")
+
+
+def test_run_shows_a_progress_bar_on_a_terminal_only_and_writes_the_same_bytes(tmp_path):
+    code, shown = _run_on_a_terminal(tmp_path / "tty")
+    assert code == 0 and "2 run(s):" in shown and "step" in shown, shown
+    code, quiet = _run_on_a_terminal(tmp_path / "quiet", "--no-progress")
+    assert code == 0 and quiet == "", quiet
+    piped = _run(tmp_path / "pipe", "--runs", "2", "--t-max", "20")
+    assert piped.returncode == 0 and piped.stderr == ""
+    for name in ("summary.csv", "columns.csv", "run.json"):
+        assert len({(tmp_path / d / name).read_bytes() for d in ("tty", "quiet", "pipe")}) == 1
