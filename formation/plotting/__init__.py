@@ -19,6 +19,7 @@ from formation.plotting.fuzzy import (
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
 from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_runs, plot_time_series
+from formation.plotting.style import BOOK_COLUMN_PX, MIN_TEXT_PT, rendered_text_pt
 from formation.plotting.sweep import (
     NOISE_AXES,
     plot_collisions,
@@ -27,6 +28,7 @@ from formation.plotting.sweep import (
     save_sweep_figures,
     sweep_axis,
 )
+from formation.plotting.tables import ResultTable, header_with_unit, results_table
 from formation.plotting.world import (
     draw_grid,
     draw_robots,
@@ -36,9 +38,12 @@ from formation.plotting.world import (
 )
 
 __all__: list[str] = [
+    "BOOK_COLUMN_PX",
     "EVENT_MARKERS",
+    "MIN_TEXT_PT",
     "NOISE_AXES",
     "OUTCOME_COLOURS",
+    "ResultTable",
     "animate_run",
     "animation_html",
     "block_diagram_stages",
@@ -51,6 +56,7 @@ __all__: list[str] = [
     "fingerprint",
     "fingerprinted_figures",
     "frame_samples",
+    "header_with_unit",
     "plot_block_diagram",
     "plot_collisions",
     "plot_control_surface",
@@ -68,6 +74,8 @@ __all__: list[str] = [
     "plot_success_rate",
     "plot_time_series",
     "plot_time_to_target",
+    "rendered_text_pt",
+    "results_table",
     "save_sweep_figures",
     "sweep_axis",
 ]

@@ -80,7 +80,7 @@ def plot_run(scenario, run=0, ax=None, *, every=40, title=None, legend=True):
         title = f"{scenario.leader} / {scenario.follower}: {s.outcome} at {end:.1f} s"
     ax.set_title(title)
     if legend:
-        ax.legend(loc="lower left", fontsize=7, framealpha=0.8)
+        ax.legend(loc="lower left", fontsize=9.5, framealpha=0.8)
     return ax
 
 
@@ -124,8 +124,10 @@ def plot_runs(scenarios, run=0, axes=None, *, every=40, titles=None, legend=True
     """
     scenarios = list(scenarios)
     if axes is None:
-        _, axes = plt.subplots(1, len(scenarios), figsize=(5 * len(scenarios), 4.6),
-                               squeeze=False)  # fmt: skip
+        width = min(7.0, 3.0 * len(scenarios))  # inches: the book's column (BOOK_COLUMN_PX)
+        height = 0.95 * width / len(scenarios) + 0.5
+        _, axes = plt.subplots(1, len(scenarios), figsize=(width, height), squeeze=False,
+                               layout="constrained")  # fmt: skip
         axes = axes[0]
     axes = list(np.ravel(axes))
     titles = [None] * len(scenarios) if titles is None else list(titles)
@@ -181,7 +183,7 @@ def plot_time_series(scenario, run=0, robot=0, *, quantities=("v", "omega_rpm"),
     if unknown:
         raise ValueError(f"`quantities` must be among {sorted(series)}, got {unknown}")
     if axes is None:
-        _, axes = plt.subplots(len(quantities), 1, figsize=(6, 1.8 * len(quantities)),
+        _, axes = plt.subplots(len(quantities), 1, figsize=(6.5, 1.8 * len(quantities)),
                                sharex=True, squeeze=False)  # fmt: skip
         axes = axes[:, 0]
     lines = []
