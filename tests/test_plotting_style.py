@@ -18,6 +18,7 @@ from formation.fuzzy import paper_flc
 from formation.plotting import (
     MIN_TEXT_PT,
     draw_world,
+    legend_below,
     plot_failure_outcomes,
     plot_firing_boxes,
     plot_formation,
@@ -116,3 +117,15 @@ def test_book_figures_show_no_text_under_9_pt(make, short_run):
     smallest = rendered_text_pt(fig)[0]
     plt.close("all")
     assert smallest[0] >= MIN_TEXT_PT, f"{smallest[1]!r} is shown at {smallest[0]:.1f} pt"
+
+
+def test_legend_below_gathers_each_entry_once_and_removes_the_axes_legends():
+    fig, axes = plt.subplots(1, 2, layout="constrained")
+    for ax in axes:
+        ax.plot([0, 1], label="leader")
+        ax.legend()
+    axes[1].plot([1, 0], label="crash")
+    legend = legend_below(fig, axes)
+    assert [t.get_text() for t in legend.get_texts()] == ["leader", "crash"]
+    assert all(ax.get_legend() is None for ax in axes)
+    plt.close(fig)

@@ -19,7 +19,7 @@ from formation.plotting.fuzzy import (
 from formation.plotting.kinematics import draw_robot, plot_formation_geometry, plot_paths
 from formation.plotting.pid import plot_loop_bode, plot_step_responses
 from formation.plotting.runs import EVENT_MARKERS, plot_run, plot_runs, plot_time_series
-from formation.plotting.style import BOOK_COLUMN_PX, MIN_TEXT_PT, rendered_text_pt
+from formation.plotting.style import BOOK_COLUMN_PX, MIN_TEXT_PT, legend_below, rendered_text_pt
 from formation.plotting.sweep import (
     NOISE_AXES,
     plot_collisions,
@@ -57,6 +57,7 @@ __all__: list[str] = [
     "fingerprinted_figures",
     "frame_samples",
     "header_with_unit",
+    "legend_below",
     "plot_block_diagram",
     "plot_collisions",
     "plot_control_surface",

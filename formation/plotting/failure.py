@@ -63,7 +63,7 @@ def plot_failure_outcomes(recovery, ax=None, *, label=("env", "leader"), title=N
                              label=case, height=0.8)  # fmt: skip
         left = left + shares[case]
     names = [" / ".join(str(row[c]) for c in label) for _, row in recovery.iterrows()]
-    ax.set_yticks(y, [f"{s} (n={int(k)})" for s, k in zip(names, n, strict=True)], fontsize=9.5)
+    ax.set_yticks(y, [f"{s} (n={int(k)})" for s, k in zip(names, n, strict=True)], fontsize=10)
     ax.set_xlim(0, 1)
     ax.set_xlabel("share of runs whose leader failed")
     if title is not None:

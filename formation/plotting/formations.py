@@ -39,7 +39,7 @@ def plot_formation(formation, ax=None, *, leader_pose=(0.0, 0.0, 0.0), title=Non
     draw_robots(poses, ax=ax)
     links = []
     for k, m in enumerate(formation.leader_index):
-        ax.annotate(str(k), poses[k, :2], ha="center", va="center", fontsize=9.5, zorder=8)
+        ax.annotate(str(k), poses[k, :2], ha="center", va="center", fontsize=10, zorder=8)
         if m >= 0:
             (line,) = ax.plot(*np.stack([poses[k, :2], poses[m, :2]]).T, "--", color="k",
                               lw=0.8, zorder=5)  # fmt: skip

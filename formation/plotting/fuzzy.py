@@ -110,7 +110,7 @@ def plot_firing_boxes(y_left, y_right, f_lower, f_upper, *, interval=None, label
         box = Rectangle((y_left[i], f_lower[i]), w, f_upper[i] - f_lower[i], alpha=0.35)
         drawn.append(ax.add_patch(box))
         if labels is not None:
-            drawn.append(ax.annotate(labels[i], (y_left[i] + w, f_upper[i]), fontsize=9.5))
+            drawn.append(ax.annotate(labels[i], (y_left[i] + w, f_upper[i]), fontsize=10))
     if interval is not None:
         for end, name in zip(interval, ("$y_l$", "$y_r$"), strict=True):
             drawn.append(ax.axvline(end, color="k", ls="--", lw=1))

@@ -190,7 +190,7 @@ def plot_formation_geometry(leader_pose, follower_pose, *, b, a_d=None, phi_d=No
     ax.set_aspect("equal")
     ax.margins(0.15)
     ax.autoscale_view()
-    ax.legend(loc="best", fontsize=9.5)
+    ax.legend(loc="best", fontsize=10)
     return drawn
 
 
@@ -241,5 +241,5 @@ def plot_paths(leader_path, follower_path, *, ax=None, every=None):
     ax.set_xlabel("x (px)")
     ax.set_ylabel("y (px)")
     ax.set_aspect("equal")
-    ax.legend(loc="best", fontsize=9.5)
+    ax.legend(loc="best", fontsize=10)
     return {"leader": leader_line, "follower": follower_line, "robots": robots, "links": links}

@@ -80,7 +80,7 @@ def plot_run(scenario, run=0, ax=None, *, every=40, title=None, legend=True):
         title = f"{scenario.leader} / {scenario.follower}: {s.outcome} at {end:.1f} s"
     ax.set_title(title)
     if legend:
-        ax.legend(loc="lower left", fontsize=9.5, framealpha=0.8)
+        ax.legend(loc="lower left", fontsize=10, framealpha=0.8)
     return ax
 
 

@@ -4,7 +4,14 @@ size of a figure's text as the book shows it."""
 import matplotlib.pyplot as plt
 from matplotlib.text import Text
 
-__all__ = ["BOOK_COLUMN_PX", "MIN_TEXT_PT", "ROBOT_COLOURS", "axes_or_new", "rendered_text_pt"]
+__all__ = [
+    "BOOK_COLUMN_PX",
+    "MIN_TEXT_PT",
+    "ROBOT_COLOURS",
+    "axes_or_new",
+    "legend_below",
+    "rendered_text_pt",
+]
 
 #: Colour of robot ``i`` in every drawing of a run (the leader first); cycles after nine.
 ROBOT_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown",
@@ -109,3 +116,44 @@ def _shown(text):
         return False
     axes = text.axes
     return axes is None or axes.get_visible()
+
+
+def legend_below(fig, axes, *, ncol=4, fontsize=10):
+    """Replace the legends of some axes by one legend under the figure, each entry once.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure; with ``layout="constrained"`` the legend gets its own room below the axes.
+    axes : sequence of matplotlib.axes.Axes
+        Axes whose legend entries are gathered, in order; their own legends are removed.
+    ncol : int, optional
+        Columns of the legend (>= 1).
+    fontsize : float, optional
+        Size of the entries, pt.
+
+    Returns
+    -------
+    matplotlib.legend.Legend or None
+        The figure's legend; None when no axes has a labelled artist.
+
+    Examples
+    --------
+    >>> fig, axes = plt.subplots(1, 2, layout="constrained")
+    >>> _ = axes[0].plot([0, 1], label="leader"), axes[1].plot([1, 0], label="leader")
+    >>> _ = axes[1].plot([0, 0], label="crash")
+    >>> [t.get_text() for t in legend_below(fig, axes).get_texts()]
+    ['leader', 'crash']
+    >>> plt.close(fig)
+    """
+    entries = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            entries.setdefault(label, handle)
+        if ax.get_legend() is not None:
+            ax.get_legend().remove()
+    if not entries:
+        return None
+    loc = "outside lower center" if fig.get_layout_engine() is not None else "lower center"
+    return fig.legend(list(entries.values()), list(entries), loc=loc, ncol=ncol,
+                      fontsize=fontsize, frameon=False)  # fmt: skip

@@ -124,7 +124,7 @@ def plot_success_rate(table, ax=None, *, x=None, confidence=0.95):
     n_text = f"n = {n.min()}" if n.min() == n.max() else f"n = {n.min()} to {n.max()}"
     ax.set(xlabel=_AXIS_LABELS.get(x, x), ylabel="success rate (%)", ylim=(-3, 103),
            title=f"success rate, {confidence:.0%} Wilson band ({n_text} per point)")  # fmt: skip
-    ax.legend(fontsize=9.5)
+    ax.legend(fontsize=10)
     return ax
 
 
@@ -167,7 +167,7 @@ def plot_time_to_target(table, ax=None, *, x=None):
     ax.set(xlabel=_AXIS_LABELS.get(x, x), ylabel="time to target (s)",
            title="time to target of successful runs: median and quartiles")  # fmt: skip
     if ax.lines:
-        ax.legend(fontsize=9.5)
+        ax.legend(fontsize=10)
     return ax
 
 
@@ -211,7 +211,7 @@ def plot_collisions(table, ax=None, *, x=None):
                         color=line.get_color(), alpha=0.2, lw=0)  # fmt: skip
     ax.set(xlabel=_AXIS_LABELS.get(x, x), ylabel="collisions per run",
            title="collisions per run: mean, 95 % band")  # fmt: skip
-    ax.legend(fontsize=9.5)
+    ax.legend(fontsize=10)
     return ax
 
 
