@@ -25,6 +25,7 @@ from formation.plotting.runs import (
     plot_time_series,
     run_figure,
 )
+from formation.plotting.style import BOOK_COLUMN_PX, MIN_TEXT_PT, legend_below, rendered_text_pt
 from formation.plotting.sweep import (
     NOISE_AXES,
     plot_collisions,
@@ -33,6 +34,7 @@ from formation.plotting.sweep import (
     save_sweep_figures,
     sweep_axis,
 )
+from formation.plotting.tables import ResultTable, header_with_unit, results_table
 from formation.plotting.world import (
     draw_grid,
     draw_robots,
@@ -43,9 +45,12 @@ from formation.plotting.world import (
 )
 
 __all__: list[str] = [
+    "BOOK_COLUMN_PX",
     "EVENT_MARKERS",
+    "MIN_TEXT_PT",
     "NOISE_AXES",
     "OUTCOME_COLOURS",
+    "ResultTable",
     "animate_run",
     "animation_gif",
     "animation_html",
@@ -59,6 +64,8 @@ __all__: list[str] = [
     "fingerprint",
     "fingerprinted_figures",
     "frame_samples",
+    "header_with_unit",
+    "legend_below",
     "plot_block_diagram",
     "plot_collisions",
     "plot_control_surface",
@@ -76,6 +83,8 @@ __all__: list[str] = [
     "plot_success_rate",
     "plot_time_series",
     "plot_time_to_target",
+    "rendered_text_pt",
+    "results_table",
     "run_figure",
     "save_sweep_figures",
     "sweep_axis",
