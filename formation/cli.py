@@ -730,6 +730,15 @@ def main(argv: list[str] | None = None) -> int:
         no output file is left half-written); a bad argument exits with 2 and one line on
         stderr naming it.
     """
+    try:
+        return _main(argv)
+    except BrokenPipeError:  # the reader went away (``formation worlds | head``): quietly
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, as a shell reports a command killed by a closed pipe
+
+
+def _main(argv):
     parser = build_parser()
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     if args.command == "run":

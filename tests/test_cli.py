@@ -1,6 +1,7 @@
 """Tests of the command line, `python -m formation run` (the contract of issue 5)."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -602,3 +603,14 @@ def test_run_shows_a_progress_bar_on_a_terminal_only_and_writes_the_same_bytes(t
     assert piped.returncode == 0 and piped.stderr == ""
     for name in ("summary.csv", "columns.csv", "run.json"):
         assert len({(tmp_path / d / name).read_bytes() for d in ("tty", "quiet", "pipe")}) == 1
+
+
+def test_a_reader_that_goes_away_is_not_a_traceback():
+    """``formation worlds | head -1``: exit 141 (closed pipe), nothing on stderr."""
+    proc = subprocess.Popen([sys.executable, "-m", "formation", "worlds"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env={**os.environ, "MPLBACKEND": "Agg"},
+                            bufsize=0)  # fmt: skip
+    proc.stdout.close()  # before it writes: every write meets a closed pipe
+    with proc.stderr:
+        err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141 and err == "", err
