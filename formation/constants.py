@@ -20,6 +20,10 @@ Examples
 
 import math
 
+#: Revolutions per minute in one radian per second: rpm = rad/s * 60 / (2 pi) (the paper
+#: gives turn rates in rpm, Figs 10-11; the simulator turns in rad/s).
+RAD_S_TO_RPM: float = 60.0 / (2.0 * math.pi)
+
 #: Simulation scale: 1 cm in the real environment is 1.8 pixels (Section 4).
 PX_PER_CM: float = 1.8
 

@@ -53,6 +53,7 @@ from scipy.spatial.distance import directed_hausdorff
 
 from formation import numerics
 from formation._validation import require_columns
+from formation.constants import RAD_S_TO_RPM
 from formation.kinematics import desired_follower_pose, offset_point
 from formation.sim.result import COLLISION_KINDS
 
@@ -90,10 +91,6 @@ def __getattr__(name):
     warnings.warn(f"formation.metrics.{name} moved to {_MOVED[name]}.{name}; the old name goes "
                   "in the next release", DeprecationWarning, stacklevel=2)  # fmt: skip
     return getattr(importlib.import_module(_MOVED[name]), name)
-
-
-#: Revolutions per minute in one radian per second: rpm = rad/s * 60 / (2 pi).
-RAD_S_TO_RPM = 60.0 / (2.0 * math.pi)
 
 
 def _time_first(name, value, *, dtype=float, min_len=1):
@@ -273,8 +270,8 @@ def turn_rate_statistics(omega, active, *, dt):
 
     Notes
     -----
-    The same three numbers as the simulator's run summary (``max_abs_omega_rad_s``,
-    ``omega_total_variation_rad_s``, ``omega_rate_rms_rad_s2`` of
+    The same three numbers as the simulator's run summary (``max_abs_omega_rpm``,
+    ``omega_total_variation_rpm``, ``omega_rate_rms_rad_s2`` of
     :meth:`formation.sim.SimResult.summary`), but per robot instead of pooled over the
     robots of a run. The total variation grows with the run's length; the RMS rate does not.
     A turn rate that chatters between two values every step has a large total variation and

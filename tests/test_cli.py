@@ -404,9 +404,8 @@ def test_run_folder_columns_file_lists_each_files_header_in_order(tmp_path):
         "rpm", "rad/s", "count")  # fmt: skip
 
 
-def test_rpm_columns_are_the_simulators_rad_s_columns_times_60_over_2pi():
-    # One quantity, two names a unit apart: the relation COLUMN_DESCRIPTIONS states.
-    import math
+def test_one_name_per_quantity_the_turn_rates_in_rpm_everywhere():
+    # The scenario summary (the CLI's and the stored tables') and the simulator's agree.
 
     from formation.sim import SimConfig
     from formation.studies.scenario import COLUMN_DESCRIPTIONS, run_scenario
@@ -415,10 +414,10 @@ def test_rpm_columns_are_the_simulators_rad_s_columns_times_60_over_2pi():
                       config=SimConfig(t_max=30.0))  # fmt: skip
     ours, sim = sc.summary().iloc[0], sc.result.summary().iloc[0]
     assert ours.max_abs_omega_rpm > 1  # the robots turned
-    for rpm, rad_s in (("max_abs_omega_rpm", "max_abs_omega_rad_s"),
-                       ("omega_total_variation_rpm", "omega_total_variation_rad_s")):  # fmt: skip
-        assert ours[rpm] == pytest.approx(sim[rad_s] * 60 / (2 * math.pi), rel=1e-12)
-        assert rad_s in COLUMN_DESCRIPTIONS[rpm][1] and rpm in COLUMN_DESCRIPTIONS[rad_s][1]
+    for rpm in ("max_abs_omega_rpm", "omega_total_variation_rpm"):
+        assert ours[rpm] == sim[rpm] and COLUMN_DESCRIPTIONS[rpm][0] == "rpm"
+    assert not [c for c in COLUMN_DESCRIPTIONS if c.startswith("max_abs_omega_")
+                and c != "max_abs_omega_rpm"]  # fmt: skip
     assert ours.data_total == sim.steps and ours.env == sim.world
 
 

@@ -13,7 +13,6 @@ from scipy import optimize, stats
 from formation import constants
 from formation.metrics import (
     FAILURE_OUTCOMES,
-    RAD_S_TO_RPM,
     claim_only_it2,
     cycle_samples,
     failure_outcomes,
@@ -90,10 +89,10 @@ def test_robot_summary_pools_to_the_simulators_summary(noisy_crash_run):
     summary = res.summary()
     assert summary.collisions.gt(0).all()  # the case with crashes is exercised
     by_run = robots.groupby("run")
-    assert_allclose(by_run.max_abs_omega_rpm.max(), summary.max_abs_omega_rad_s * RAD_S_TO_RPM)
+    assert_allclose(by_run.max_abs_omega_rpm.max(), summary.max_abs_omega_rpm)
     # The simulator divides the summed variation by the number of robots.
     assert_allclose(by_run.omega_total_variation_rpm.sum() / 2,
-                    summary.omega_total_variation_rad_s * RAD_S_TO_RPM)  # fmt: skip
+                    summary.omega_total_variation_rpm)  # fmt: skip
     # Pooled over two robots, the RMS rate lies between the robots' own.
     rms = robots.omega_rate_rms_rad_s2.to_numpy().reshape(-1, 2)
     assert np.all((rms.min(axis=1) <= summary.omega_rate_rms_rad_s2 + 1e-12)
@@ -108,10 +107,10 @@ def test_robot_summary_equals_the_simulators_summary_for_one_robot():
                    config=cfg, formation=0)  # fmt: skip
     robots = robot_summary(res, Formation.from_world(world, 0))
     summary = res.summary()
-    assert (summary.omega_total_variation_rad_s > 0.1).all()  # not a trivial signal
-    assert_allclose(robots.max_abs_omega_rpm, summary.max_abs_omega_rad_s * RAD_S_TO_RPM)
+    assert (summary.omega_total_variation_rpm > 1.0).all()  # not a trivial signal
+    assert_allclose(robots.max_abs_omega_rpm, summary.max_abs_omega_rpm)
     assert_allclose(robots.omega_total_variation_rpm,
-                    summary.omega_total_variation_rad_s * RAD_S_TO_RPM)  # fmt: skip
+                    summary.omega_total_variation_rpm)  # fmt: skip
     assert_allclose(robots.omega_rate_rms_rad_s2, summary.omega_rate_rms_rad_s2)
 
 

@@ -408,8 +408,8 @@ def test_summary_columns_are_documented_and_typed():
             "time_to_target_s", "steps", "t_end_s", "collisions", "robot_collisions",
             "min_clearance_px", "min_robot_gap_px", "formation_rmse_px", "path_length_px",
             "leader_failed", "takeover_time_s", "nonfinite_commands", "faults_injected",
-            "nonfinite_readings", "max_abs_omega_rad_s",
-            "omega_total_variation_rad_s", "omega_rate_rms_rad_s2"]  # fmt: skip
+            "nonfinite_readings", "max_abs_omega_rpm",
+            "omega_total_variation_rpm", "omega_rate_rms_rad_s2"]  # fmt: skip
     assert list(s.columns) == cols
     assert s.arrived.dtype == bool and s.collisions.dtype.kind == "i"
     for col in cols:
@@ -428,8 +428,9 @@ def test_summary_smoothness_matches_the_recorded_turn_rates():
         prev = res.velocity[0:n, r, :, 1]
         moving = ~res.crashed[0:n, r] & res.present[0:n, r]  # could move at step start
         dw = np.where(moving, omega - prev, 0.0)
-        assert_allclose(s.max_abs_omega_rad_s[r], np.abs(omega).max())
-        assert_allclose(s.omega_total_variation_rad_s[r], np.abs(dw).sum() / 2)
+        rpm = 60.0 / (2.0 * np.pi)  # independently of formation.constants.RAD_S_TO_RPM
+        assert_allclose(s.max_abs_omega_rpm[r], np.abs(omega).max() * rpm)
+        assert_allclose(s.omega_total_variation_rpm[r], np.abs(dw).sum() / 2 * rpm)
         rms = np.sqrt((dw**2).sum() / res.config.dt**2 / max(moving.sum(), 1))
         assert_allclose(s.omega_rate_rms_rad_s2[r], rms)
 

@@ -32,6 +32,7 @@ import numpy as np
 import pandas as pd
 
 from formation import numerics
+from formation.constants import RAD_S_TO_RPM
 from formation.kinematics import unicycle_step_unchecked, wrap_angle
 from formation.sensors import SENSOR_NAMES, cast_ranges, corrupt_ranges
 from formation.sim.config import Formation, SimConfig, check_batch
@@ -982,8 +983,8 @@ class _Simulation:
             "nonfinite_commands": final("nonfinite"),
             "faults_injected": o["n_faults"],
             "nonfinite_readings": o["n_nonfinite_readings"],
-            "max_abs_omega_rad_s": final("w_max"),
-            "omega_total_variation_rad_s": final("w_tv") / n,
+            "max_abs_omega_rpm": final("w_max") * RAD_S_TO_RPM,
+            "omega_total_variation_rpm": (final("w_tv") / n) * RAD_S_TO_RPM,
             "omega_rate_rms_rad_s2": np.sqrt(final("w_sq") / np.maximum(final("w_n"), 1)),
         }
         events = pd.DataFrame(self.events, columns=["run", "t", "robot", "kind", "detail"])

@@ -168,14 +168,13 @@ class SimResult:
               (each onset is also a ``"fault"`` event);
             - ``nonfinite_readings``: readings that came out of a sensor as NaN or infinite
               and were marked invalid at the maximum range (only with injected faults);
-            - ``max_abs_omega_rad_s``: the largest applied turn rate of any robot, rad/s
-              (a scenario's summary, :meth:`formation.studies.scenario.ScenarioResult.summary`,
-              gives it and the total variation in rpm, x 60 / (2 pi), as
-              ``max_abs_omega_rpm`` and ``omega_total_variation_rpm``; every column's unit is
-              in :data:`formation.studies.scenario.COLUMN_DESCRIPTIONS`);
-            - ``omega_total_variation_rad_s``: the total variation of the applied turn rate,
+            - ``max_abs_omega_rpm``: the largest applied turn rate of any robot, in rpm
+              (rad/s x :data:`formation.constants.RAD_S_TO_RPM`, the unit of the paper's
+              Figs 10-11 and of every summary of the package; every column's unit is in
+              :data:`formation.studies.scenario.COLUMN_DESCRIPTIONS`);
+            - ``omega_total_variation_rpm``: the total variation of the applied turn rate,
               :math:`\\sum_k |\\omega_{k+1} - \\omega_k|`, per robot (summed over robots and
-              divided by their number), rad/s;
+              divided by their number), rpm;
             - ``omega_rate_rms_rad_s2``: the root mean square of
               :math:`(\\omega_{k+1} - \\omega_k) / dt` over every step of every moving robot,
               rad/s^2 (smoothness: lower is smoother).

@@ -31,7 +31,7 @@ from formation._data import data_path
 from formation._validation import short_repr
 from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS, ControllerSet, make_controllers
 from formation.fuzzy import RULE_READINGS
-from formation.metrics import RAD_S_TO_RPM, robot_summary
+from formation.metrics import robot_summary
 from formation.sim import (
     SHAPES,
     Formation,
@@ -493,8 +493,8 @@ class ScenarioResult:
             leader=self.leader,
             follower=self.follower,
             data_total=s["steps"],
-            max_abs_omega_rpm=s["max_abs_omega_rad_s"] * RAD_S_TO_RPM,
-            omega_total_variation_rpm=s["omega_total_variation_rad_s"] * RAD_S_TO_RPM,
+            max_abs_omega_rpm=s["max_abs_omega_rpm"],
+            omega_total_variation_rpm=s["omega_total_variation_rpm"],
         )
         return out[list(SUMMARY_COLUMNS)]
 
@@ -599,17 +599,11 @@ COLUMN_DESCRIPTIONS = {
                           "followers"),
     "path_length_px": ("px", "the length of the path of the robot that leads at the end"),
     # --- turn rate ----------------------------------------------------------------------
-    "max_abs_omega_rad_s": ("rad/s", "the largest applied turn rate |omega| of any robot over "
-                            "the run; the run summary gives it in rpm as max_abs_omega_rpm"),
     "max_abs_omega_rpm": ("rpm", "the largest applied turn rate |omega| of any robot over the "
-                          f"run, in revolutions per minute as Figs 10-11 give it: "
-                          f"max_abs_omega_rad_s {_RPM}"),
-    "omega_total_variation_rad_s": ("rad/s", "total variation of the applied turn rate, "
-                                    "sum over steps of |omega(k+1) - omega(k)|, summed over "
-                                    "robots and divided by their number; the run summary "
-                                    "gives it in rpm as omega_total_variation_rpm"),
-    "omega_total_variation_rpm": ("rpm", f"omega_total_variation_rad_s {_RPM}: the total "
-                                  "variation of the applied turn rate per robot"),
+                          f"run, in revolutions per minute as Figs 10-11 give it (rad/s {_RPM})"),
+    "omega_total_variation_rpm": ("rpm", "total variation of the applied turn rate, sum over "
+                                  "steps of |omega(k+1) - omega(k)|, summed over robots and "
+                                  f"divided by their number (rad/s {_RPM})"),
     "omega_rate_rms_rad_s2": ("rad/s^2", "root mean square of (omega(k+1) - omega(k)) / dt "
                               "over every step of every moving robot (lower is smoother)"),
     # --- failures -----------------------------------------------------------------------
