@@ -34,13 +34,31 @@ def test_block_diagram_stages_reads_the_t_norm_and_inputs_from_the_system():
         assert variable.name in stages["Range sensors"]
 
 
-def test_plot_block_diagram_draws_one_box_per_stage_left_to_right():
+@pytest.mark.parametrize("per_row", [1, 3, 6])
+def test_plot_block_diagram_draws_one_box_per_stage_in_reading_order(per_row):
     _, ax = plt.subplots()
-    boxes = plot_block_diagram(paper_flc("it2"), ax=ax)
+    boxes = plot_block_diagram(paper_flc("it2"), ax=ax, per_row=per_row)
     stages = [title for title, _ in block_diagram_stages(paper_flc("it2"))]
     assert list(boxes) == stages
-    xs = [boxes[t].get_x() for t in stages]
-    assert xs == sorted(xs) and len(set(xs)) == len(xs)
+    # Rows top to bottom, left to right within a row, like text; no two boxes in one place.
+    places = [(-boxes[t].get_y(), boxes[t].get_x()) for t in stages]
+    assert places == sorted(places) and len(set(places)) == len(places)
+    rows = {y for y, _ in places}
+    assert len(rows) == -(-len(stages) // per_row)
+
+
+def test_plot_block_diagram_labels_are_legible_in_the_book():
+    from formation.plotting import MIN_TEXT_PT, rendered_text_pt
+
+    fig, axes = plt.subplots(2, 1, figsize=(6.5, 6.4))
+    plot_block_diagram(paper_flc("it2"), ax=axes[0])
+    plot_block_diagram(paper_flc("t1-8"), ax=axes[1])
+    assert rendered_text_pt(fig)[0][0] >= MIN_TEXT_PT
+
+
+def test_plot_block_diagram_rejects_an_empty_row():
+    with pytest.raises(ValueError, match="`per_row`"):
+        plot_block_diagram(paper_flc("it2"), per_row=0)
 
 
 def test_block_diagram_stages_rejects_a_non_system():

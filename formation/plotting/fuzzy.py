@@ -6,6 +6,8 @@ References
    Leader-Follower Formation Using Interval Type-2 Fuzzy Logic Controller".
 """
 
+import textwrap
+
 import numpy as np
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch, Rectangle
 
@@ -209,7 +211,7 @@ def block_diagram_stages(system):
     return stages
 
 
-def plot_block_diagram(system, *, ax=None):
+def plot_block_diagram(system, *, ax=None, per_row=3):
     """Draw a fuzzy controller's blocks in the robot's loop, like Fig. 2 of [1]_.
 
     Parameters
@@ -217,12 +219,15 @@ def plot_block_diagram(system, *, ax=None):
     system : IT2System or T1System
         The controller whose stages (:func:`block_diagram_stages`) are drawn.
     ax : matplotlib.axes.Axes, optional
-        Where to draw; a new figure when omitted.
+        Where to draw; a new figure (6.5 inches wide) when omitted.
+    per_row : int, optional
+        Boxes per row (>= 1); the stages read like text, left to right and then down a row,
+        so that the diagram fits a page's width with its labels at 9-10 pt.
 
     Returns
     -------
     dict of str to matplotlib.patches.FancyBboxPatch
-        The box drawn for each stage, by title.
+        The box drawn for each stage, by title, in signal order.
 
     Examples
     --------
@@ -230,34 +235,63 @@ def plot_block_diagram(system, *, ax=None):
     >>> sorted(plot_block_diagram(paper_flc("t1-27")))[:2]
     ['Defuzzifier', 'Fuzzifier']
     """
-    ax = axes_or_new(ax, None)
+    per_row = int(per_row)
+    if per_row < 1:
+        raise ValueError(f"`per_row` must be at least 1, got {per_row!r}")
     stages = block_diagram_stages(system)
-    width, height, gap = 1.45, 0.7, 0.3
+    n_rows = -(-len(stages) // per_row)
+    ax = axes_or_new(ax, (6.5, 1.45 * n_rows + 0.5))
+    width, height, gap, row_gap = 2.0, 1.0, 0.45, 0.6
+    arrow = {"arrowstyle": "-|>", "mutation_scale": 12}
     boxes = {}
     for k, (title, detail) in enumerate(stages):
-        x0 = k * (width + gap)
-        box = FancyBboxPatch((x0, 0.0), width, height, boxstyle="round,pad=0.02",
+        row, col = divmod(k, per_row)
+        x0, y0 = col * (width + gap), -row * (height + row_gap)
+        box = FancyBboxPatch((x0, y0), width, height, boxstyle="round,pad=0.02",
                              facecolor="0.93" if title != "Type reducer" else "#fde0c5",
                              edgecolor="k", lw=1.2)  # fmt: skip
         boxes[title] = ax.add_patch(box)
-        ax.text(x0 + width / 2, height * 0.68, title, ha="center", va="center",
-                fontsize=8.5, weight="bold", wrap=True)  # fmt: skip
-        ax.text(x0 + width / 2, height * 0.3, detail, ha="center", va="center", fontsize=6)
-        if k:
-            ax.add_patch(FancyArrowPatch((x0 - gap, height / 2), (x0, height / 2),
-                                         arrowstyle="-|>", mutation_scale=12))  # fmt: skip
-    right = len(stages) * (width + gap) - gap
+        ax.text(x0 + width / 2, y0 + height * 0.78, title, ha="center", va="center",
+                fontsize=10, weight="bold")  # fmt: skip
+        ax.text(x0 + width / 2, y0 + height * 0.36, _wrapped(detail), ha="center",
+                va="center", fontsize=9, linespacing=1.15)  # fmt: skip
+        if k and col:  # along a row
+            ax.add_patch(FancyArrowPatch((x0 - gap, y0 + height / 2), (x0, y0 + height / 2),
+                                         **arrow))  # fmt: skip
+        elif k:  # from the end of the row above to the start of this one
+            above = y0 + height + row_gap / 2
+            end = (per_row - 1) * (width + gap) + width / 2
+            ax.plot([end, end, x0 + width / 2], [above + row_gap / 2, above, above], color="k",
+                    lw=1.0)  # fmt: skip
+            ax.add_patch(FancyArrowPatch((x0 + width / 2, above), (x0 + width / 2, y0 + height),
+                                         **arrow))  # fmt: skip
+    right = min(len(stages), per_row) * (width + gap) - gap
     # The loop closes through the world: the robot's motion changes what the sensors read.
-    low = -0.3
-    ax.plot(
-        [right - width / 2, right - width / 2, width / 2], [0.0, low, low], color="0.4", lw=1.2
-    )
-    ax.add_patch(FancyArrowPatch((width / 2, low), (width / 2, 0.0), arrowstyle="-|>",
-                                 mutation_scale=12, color="0.4"))  # fmt: skip
-    ax.text(right / 2, low - 0.1, "world: obstacles, target and the other robots", ha="center",
-            va="center", fontsize=7.5, color="0.3")  # fmt: skip
-    ax.set_xlim(-0.1, right + 0.1)
-    ax.set_ylim(low - 0.2, height + 0.1)
+    last = boxes[stages[-1][0]]
+    low = -(n_rows - 1) * (height + row_gap) - 0.35
+    left = -0.25
+    xs = [last.get_x() + width / 2, last.get_x() + width / 2, left, left, 0.0]
+    ys = [last.get_y(), low, low, height / 2, height / 2]
+    ax.plot(xs[:-1], ys[:-1], color="0.4", lw=1.2)
+    ax.add_patch(FancyArrowPatch((left, height / 2), (0.0, height / 2), color="0.4", **arrow))
+    ax.text(right / 2, low - 0.2, "world: obstacles, target and the other robots", ha="center",
+            va="center", fontsize=9, color="0.3")  # fmt: skip
+    ax.set_xlim(left - 0.1, right + 0.1)
+    ax.set_ylim(low - 0.4, height + 0.1)
     ax.set_aspect("equal")
     ax.set_axis_off()
     return boxes
+
+
+def _wrapped(detail, width=24):
+    """A stage's detail with each plain-text line longer than ``width`` characters broken:
+    after its commas when it has some, else between words."""
+    lines = []
+    for line in detail.split("\n"):
+        if "$" in line or len(line) <= width:
+            lines.append(line)
+        elif ", " in line:
+            lines += line.replace(", ", ",\n").split("\n")
+        else:
+            lines += textwrap.wrap(line, width - 4)
+    return "\n".join(lines)
