@@ -49,7 +49,7 @@ sphinx:
     - sphinx.ext.napoleon
   config:
     html_static_path: ["book/_static"]   # relative to the repository root, the book's source
-    html_css_files: ["tables.css"]
+    html_css_files: ["book.css"]
     html_show_copyright: false
     nb_merge_streams: true
     suppress_warnings: ["mystnb.unknown_mime_type"]
