@@ -81,6 +81,8 @@ def test_animate_run_rejects_bad_arguments(lost_middle):
         animate_run(lost_middle, run=3)
     with pytest.raises(ValueError, match="`dpi`"):
         animate_run(lost_middle, dpi=0)
+    with pytest.raises(ValueError, match="`width` must be finite and positive, got 0"):
+        animate_run(lost_middle, width=0)
     sc = run_scenario("open", leader="it2", follower="it2", config=SimConfig(t_max=1.0),
                       record=False)  # fmt: skip
     with pytest.raises(ValueError, match="record=False"):
@@ -133,3 +135,13 @@ def test_animation_gif_holds_every_frame_at_the_figures_size(lost_middle):
     with pytest.raises(ValueError, match="`fps` must be finite and positive, got 0"):
         animation_gif(anim, fps=0)
     anim.to_jshtml()  # rendered (an unrendered animation warns)
+
+
+def test_animate_run_width_sets_the_frames_size_and_the_world_fills_it(lost_middle):
+    anim = animate_run(lost_middle, frames=2, dpi=100, width=6.5)
+    world = lost_middle.world
+    expected = (6.5, 6.5 * world.height / world.width + 0.4)
+    assert anim.figure.get_size_inches() == pytest.approx(expected)
+    anim.to_jshtml()
+    box = anim.figure.axes[0].get_position()  # figure fractions, after the equal aspect
+    assert box.width > 0.9 or box.height > 0.85

@@ -66,7 +66,7 @@ def frame_samples(n_samples, frames):
 
 
 def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50, title=None,
-                beams=False):  # fmt: skip
+                beams=False, width=5.0):  # fmt: skip
     """Animate one run: robots, their trails, and who follows whom, frame by frame.
 
     Each frame shows every robot as its disc with a heading tick (the current leader with a
@@ -95,6 +95,10 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
         Title prefix; the controller kinds by default. The time is appended.
     beams : bool
         Draw the range sensors' readings (:attr:`formation.sim.SimResult.ranges`).
+    width : float
+        Width of the new figure, inches (> 0), when ``ax`` is None; the world fills it, with
+        room for the title above. A frame is ``width * dpi`` pixels wide: 6.5 inches at dpi
+        100 fill the book's column.
 
     Returns
     -------
@@ -122,7 +126,7 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
         raise ValueError("`scenario` was run with record=False: it holds no trajectories")
     if not (isinstance(run, int | np.integer) and 0 <= run < len(res.steps)):
         raise ValueError(f"`run` must be in [0, {len(res.steps) - 1}], got {run!r}")
-    for name, value in (("interval_ms", interval_ms), ("dpi", dpi)):
+    for name, value in (("interval_ms", interval_ms), ("dpi", dpi), ("width", width)):
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
             raise ValueError(f"`{name}` must be finite and positive, got {value!r}")
     n = int(res.steps[run]) + 1
@@ -138,9 +142,9 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
 
     if ax is None:
         world = scenario.world
-        width = 5.0
-        fig = Figure(figsize=(width, width * world.height / world.width + 0.4), dpi=dpi)
-        ax = fig.add_subplot()
+        height = width * world.height / world.width + 0.4
+        fig = Figure(figsize=(width, height), dpi=dpi)
+        ax = fig.add_axes((0.01, 0.01, 0.98, 1 - 0.42 / height))
     fig = ax.figure
     fig.set_dpi(dpi)
     draw_world(scenario.world, ax=ax, title="")
