@@ -94,7 +94,7 @@ def animate_run(scenario, run=0, *, frames=40, ax=None, interval_ms=100, dpi=50,
     title : str, optional
         Title prefix; the controller kinds by default. The time is appended.
     beams : bool
-        Draw the range sensors' readings (:attr:`formation.sim.SimResult.ranges`).
+        Draw the range sensors' readings (``ranges`` of :class:`~formation.sim.result.SimResult`).
     width : float
         Width of the new figure, inches (> 0), when ``ax`` is None; the world fills it, with
         room for the title above. A frame is ``width * dpi`` pixels wide: 6.5 inches at dpi
