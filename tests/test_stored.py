@@ -278,3 +278,57 @@ def test_a_grid_file_with_a_huge_or_overflowing_field_is_refused_before_any_run(
         with pytest.raises(ValueError) as info:
             load_grids(path)
         assert message in str(info.value) and "\n" not in str(info.value), str(info.value)
+
+
+def _pair_states(stored):
+    """The stored pair, and a refresh of it (another table, its description) not yet written."""
+    d = stored.parent
+    spec = load_grids(stored)["small"]
+    old = stored_module._read(d, "small", spec)[0]
+    new = old.copy()
+    new.loc[0, "steps"] += 1  # a table the refresh would write
+    text = new.to_csv(index=False, lineterminator="\n")
+    about = json.loads((d / "small.json").read_text())
+    about["sha256"] = hashlib.sha256(text.encode()).hexdigest()
+    return d, spec, old, new, text, about
+
+
+def test_a_refresh_stopped_between_its_renames_reads_the_old_pair_or_the_new(stored):
+    d, spec, old, new, text, about = _pair_states(stored)
+    staged = stored_module._staged(d / "small.csv.gz", about["sha256"])
+    staged.write_bytes(gzip.compress(text.encode(), mtime=0))
+    # stopped after the new table went aside: the old description, the old table
+    assert stored_module._read(d, "small", spec)[0].equals(old)
+    # stopped after the new description went in: its table is read from aside
+    (d / "small.json").write_text(json.dumps(about, indent=1) + "\n")
+    assert stored_module._read(d, "small", spec)[0].equals(new)
+    # a first store stopped there (no table in place yet) is read the same way
+    (d / "small.csv.gz").unlink()
+    assert stored_module._read(d, "small", spec)[0].equals(new)
+
+
+@pytest.mark.parametrize("failing", [1, 2])
+def test_a_refresh_failing_at_either_write_leaves_the_old_pair_whole(stored, monkeypatch,
+                                                                    failing):  # fmt: skip
+    d, spec, old, new, _, _ = _pair_states(stored)
+    real, calls = stored_module.write_atomically, []
+
+    def write(path, data, **kwargs):
+        calls.append(Path(path).name)
+        if len(calls) == failing:
+            raise OSError(28, "No space left on device")
+        return real(path, data, **kwargs)
+
+    monkeypatch.setattr(stored_module, "write_atomically", write)
+    with pytest.raises(OSError, match="No space"):
+        stored_module._store(d, "small", spec, new, seconds=1.0, made_by="test")
+    assert stored_module._read(d, "small", spec)[0].equals(old)
+    assert not list(d.glob(".*staged")) and calls[0].endswith(".staged")
+
+
+def test_a_refresh_puts_the_new_pair_in_place_and_leaves_nothing_aside(stored):
+    d, spec, _, new, _, _ = _pair_states(stored)
+    (d / ".small.csv.gz.0123456789abcdef.staged").write_bytes(b"an earlier refresh's")
+    stored_module._store(d, "small", spec, new, seconds=1.0, made_by="test")
+    assert stored_module._read(d, "small", spec)[0].equals(new)
+    assert not list(d.glob(".*staged"))

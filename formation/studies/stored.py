@@ -40,6 +40,7 @@ import io
 import itertools
 import json
 import math
+import os
 import platform
 import time
 import warnings
@@ -355,11 +356,26 @@ def _store(out, name, spec, table, *, seconds, made_by) -> list[Path]:
         "seconds": round(seconds, 1),
     }  # fmt: skip
     data, meta = _files(out, name)
-    # The table first, then its description: a table without a description (or with an old
-    # one) is refused when read, so an interrupted refresh never passes for a finished one.
-    write_atomically(data, gzip.compress(text.encode(), mtime=0))
-    write_atomically(meta, json.dumps(about, indent=1) + "\n")
+    # The pair changes in one step, the description's rename: the new table is written aside
+    # (the old pair stays whole), then the description that names it replaces the old one,
+    # then the table takes its place. Killed before the second rename, the old pair is read;
+    # after it, the new description's table is read from aside until the rename is done.
+    staged = _staged(data, about["sha256"])
+    try:
+        write_atomically(staged, gzip.compress(text.encode(), mtime=0))
+        write_atomically(meta, json.dumps(about, indent=1) + "\n")
+    except BaseException:
+        staged.unlink(missing_ok=True)
+        raise
+    os.replace(staged, data)
+    for old in data.parent.glob(f".{data.name}.*.staged"):  # an earlier refresh's, killed
+        old.unlink(missing_ok=True)
     return [data, meta]
+
+
+def _staged(data, sha) -> Path:
+    """Where a table waits for its description to be put in place (see :func:`_store`)."""
+    return data.with_name(f".{data.name}.{sha[:16]}.staged")
 
 
 @dataclass(frozen=True)
@@ -434,10 +450,16 @@ def _about(directory, name) -> dict:
 def _read(directory, name, spec) -> tuple[pd.DataFrame | None, str]:
     """A stored table if its fields and digest are right, else ``(None, why not)``."""
     data, meta = _files(directory, name)
-    if not (data.is_file() and meta.is_file()):
+    if not meta.is_file():
         return None, f"no stored table {data}"
     try:
         about = json.loads(meta.read_text())
+        if isinstance(about, dict) and isinstance(about.get("sha256"), str):
+            staged = _staged(data, about["sha256"])
+            if staged.is_file():  # a refresh was stopped after its description went in
+                data = staged
+        if not data.is_file():
+            return None, f"no stored table {data}"
         text = gzip.decompress(data.read_bytes()).decode()
     except (OSError, ValueError, EOFError) as err:
         return None, f"{data} or {meta.name} unreadable ({err})"
