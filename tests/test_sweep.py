@@ -342,7 +342,8 @@ def test_run_sweep_writes_the_layout_and_the_table_in_order(reference):
     out, table = reference
     s = _tiny_sweep()
     assert sorted(_files(out)) == sorted(
-        ["sweep.json", "manifest.csv", "results.csv"] + [f"chunks/{c.key}.csv" for c in s.chunks()]
+        ["sweep.json", "manifest.csv", "columns.csv", "results.csv"]
+        + [f"chunks/{c.key}.csv" for c in s.chunks()]
     )
     assert list(table.columns) == list(RESULT_COLUMNS)
     assert table["run"].tolist() == list(range(s.n_runs))
