@@ -640,16 +640,17 @@ def _animate(args, parser) -> int:
 def _worlds(args, parser) -> int:
     from formation.world import load_world
 
+    names = world_names()
     if args.name is None:
         if args.out is not None:
             parser.error("argument --out: name the world to draw (python -m formation worlds "
                          "NAME --out FILE.png)")  # fmt: skip
         head = (f"{'world':<16}{'size (px)':>11}{'obstacles':>11}{'walls':>7}  "
                 f"{'start (x, y, heading)':<24}target (x, y, radius)")  # fmt: skip
-        print("\n".join([head, *(_world_line(load_world(n)) for n in world_names())]))
+        print("\n".join([head, *(_world_line(load_world(n)) for n in names)]))
         return 0
-    if not args.name.endswith(".toml") and args.name not in world_names():
-        parser.error(f"argument NAME: must be one of {', '.join(world_names())} or a .toml "
+    if not args.name.endswith(".toml") and args.name not in names:
+        parser.error(f"argument NAME: must be one of {', '.join(names)} or a .toml "
                      f"world file, got {args.name!r}")  # fmt: skip
     try:
         world = load_world(args.name)
@@ -662,13 +663,10 @@ def _worlds(args, parser) -> int:
         parser.error(f"argument --out: must end in .png, got {str(args.out)!r}")
     from formation.plotting import world_figure
     from formation.sim import Formation
-    from formation.studies._execution import write_atomically
 
     starts = Formation.from_world(world, 1).start_poses(world.start)
-    try:
-        write_atomically(args.out, _png(world_figure(world, poses=starts)))
-    except OSError as err:
-        parser.error(f"argument --out: cannot write {str(args.out)!r}: {err.strerror or err}")
+    _write_into(args.out.parent, args.out.name, _png(world_figure(world, poses=starts)), parser,
+                option="--out")  # fmt: skip
     print(f"{_world_line(world)}\nwrote {args.out}")
     return 0
 
