@@ -24,8 +24,9 @@ draw when the result differs from the tables stored beside it. ``python -m forma
 worlds`` lists the worlds and ``python -m formation worlds NAME --out FILE.png`` draws one;
 ``python -m formation worlds --generate LEVEL --seed N --out FILE.toml`` writes a generated
 world (:mod:`formation.world.procedural`; ``--env procedural:LEVEL:N`` runs the same world).
-``python -m formation grids GRIDS.toml`` runs the robustness grids of a grid file in full
-and stores their tables beside it (:mod:`formation.studies.stored`).
+``python -m formation grids GRIDS.toml`` runs the grids of a grid file in full (robustness
+grids, or the world benchmark's: ``data/benchmark/benchmark.toml``) and stores their tables
+beside it (:mod:`formation.studies.stored`).
 """
 
 import argparse
@@ -299,10 +300,12 @@ def build_parser() -> argparse.ArgumentParser:
                              "it)")  # fmt: skip
     worlds.set_defaults(subparser=worlds)
 
-    grids = sub.add_parser("grids", help="run a grid file's robustness grids in full and store "
-                                         "their tables (formation.studies.stored)")  # fmt: skip
+    grids = sub.add_parser("grids", help="run a grid file's grids (robustness or world "
+                                         "benchmark) in full and store their tables "
+                                         "(formation.studies.stored)")  # fmt: skip
     grids.add_argument("config", type=Path, metavar="GRIDS.toml",
-                       help="grid file (see data/robustness/grids.toml)")  # fmt: skip
+                       help="grid file (see data/robustness/grids.toml and "
+                            "data/benchmark/benchmark.toml)")  # fmt: skip
     grids.add_argument("--only", action="append", default=None, metavar="NAME",
                        help="run this grid only (repeatable; default: every grid)")  # fmt: skip
     grids.add_argument("--out", type=Path, default=None,

@@ -193,6 +193,23 @@ def test_grids_that_share_worlds_and_pairs_are_checked_together(grid_file):
         ("[other]\n", r"`other`: unknown table"),
         ("[grids]\n", r"`grids`: must hold"),
         ("runs = [", "not valid TOML"),
+        # benchmark grids (with `levels`) and censuses (without `pairs`)
+        ('[grids.a]\nlevels = ["easy"]\nruns = 2\nsensor_noise = [1.0]', r"`sensor_noise`: is not "
+         r"a field of a world census"),
+        ('[grids.a]\nlevels = ["easy"]\nruns = 2\nenvs = ["open"]', r"`envs`: is not a field of a "
+         r"benchmark grid"),
+        ('[grids.a]\nlevels = ["easy"]\npairs = [["it2", "it2"]]\nruns = 2\nn_worlds = 2',
+         r"`n_worlds`: is not a field of a benchmark grid"),
+        ('[grids.a]\nlevels = ["nowhere"]\nruns = 2', r"`levels`: must be a non-empty list of "
+         r"levels"),
+        ('[grids.a]\nlevels = ["easy", "easy"]\nruns = 2', r"`levels`: must all differ"),
+        ('[grids.a]\nlevels = ["easy"]\nruns = 0', r"`runs`: must be an integer from 1"),
+        ('[grids.a]\nlevels = ["easy"]\nruns = 2\nsplit = "train"', r"`split`: must be one of"),
+        ('[grids.a]\nlevels = ["easy"]', r"`runs`: missing"),
+        ('[grids.a]\nlevels = ["easy"]\nruns = 2\npairs = [["it2", "it2"]]\nsensor_noise = [-1]',
+         r"`sensor_noise`"),
+        ('[grids.a]\nenvs = ["open"]\npairs = [["it2", "it2"]]\nruns = 1\nn_worlds = 1\n'
+         'split = "test"', r"`split`: unknown field"),
     ],
 )  # fmt: skip
 def test_a_malformed_grid_file_names_the_file_and_field(tmp_path, text, field):

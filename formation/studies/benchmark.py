@@ -24,6 +24,7 @@ The protocol: tune on ``split="design"``; then run the test split once and repor
 :func:`benchmark_table` and :func:`compare_pairs` on it.
 """
 
+import hashlib
 import math
 
 import numpy as np
@@ -34,13 +35,16 @@ from formation.controllers import FOLLOWER_KINDS, LEADER_KINDS
 from formation.sim import SimConfig
 from formation.sim.config import check_batch
 from formation.stats import cluster_bootstrap, holm, paired_world_test
+from formation.studies._execution import run_tasks
 from formation.studies.scenario import SUMMARY_COLUMNS, Scenario
-from formation.studies.sweep import Cell, run_cells
-from formation.world import LEVELS, SPEC_PREFIX, set_up_worlds
+from formation.studies.sweep import Cell, simulate_cells
+from formation.world import LEVELS, SPEC_PREFIX, disc_path_exists, world_to_toml
 from formation.world.procedural import procedural
 
 __all__ = [
     "BENCHMARK_COLUMNS",
+    "CENSUS_COLUMNS",
+    "CENSUS_RESOLUTION_PX",
     "COMPARISON_COLUMNS",
     "DESIGN_SEED_START",
     "GROUP_COLUMNS",
@@ -53,6 +57,7 @@ __all__ = [
     "compare_pairs",
     "run_benchmark",
     "split_seeds",
+    "world_census",
 ]
 
 #: The two splits of every level's worlds: ``"design"`` (look, tune, plot) and ``"test"``
@@ -67,6 +72,9 @@ TEST_SEED_START = 1_000_000
 MAX_SPLIT_WORLDS = TEST_SEED_START - DESIGN_SEED_START
 
 _SPLIT_START = {"design": DESIGN_SEED_START, "test": TEST_SEED_START}
+# run_benchmark cuts a level's worlds into at least this many tasks when it can, so that
+# two workers share a level (larger batches pay less of the per-step cost).
+_TASKS_PER_LEVEL = 2
 
 #: What names a group of runs in a benchmark table (one row of :func:`benchmark_table`).
 GROUP_COLUMNS = ("level", "split", "leader", "follower", "sensor_noise")
@@ -79,6 +87,13 @@ BENCHMARK_COLUMNS = (
     "level", "split", "world_seed", "leader", "follower", "sensor_noise", "seed", "env",
     *(c for c in SUMMARY_COLUMNS if c not in ("run", "seed", "env", "leader", "follower")),
 )  # fmt: skip
+
+#: The columns of :func:`world_census`.
+CENSUS_COLUMNS = ("level", "split", "world_seed", "env", "digest", "n_circles", "n_polygons",
+                  "n_wall_segments", "solvable_grid")  # fmt: skip
+
+#: Resolution of :func:`world_census`'s independent check, px (a cell side of the grid).
+CENSUS_RESOLUTION_PX = 0.5
 
 #: The columns of :func:`benchmark_table`.
 TABLE_COLUMNS = (
@@ -257,9 +272,11 @@ def run_benchmark(levels, pairs, *, split="test", n_worlds, sensor_noise=(0.0,),
         cluster's executor...); in this process when omitted. The table is the same, bit
         for bit, wherever it ran.
     batch_runs : int
-        Most runs in one batch: the worlds of a level, a pair and a noise level are one
-        cell, cut into consecutive batches of at most this many worlds (a run's result does
-        not depend on its batch, :func:`formation.studies.sweep.simulate_cells`).
+        Most runs in one task of the executor: a task holds consecutive worlds of a level,
+        at most ``batch_runs // (pairs x noise levels)`` of them (at least one; fewer when
+        that leaves a level fewer than two tasks), and runs every pair
+        and noise level on each, a batch per pair (a run's result does not depend on its
+        batch, :func:`formation.studies.sweep.simulate_cells`).
     progress : bool
         Show a progress bar on stderr, counting runs.
 
@@ -283,8 +300,9 @@ def run_benchmark(levels, pairs, *, split="test", n_worlds, sensor_noise=(0.0,),
 
     Notes
     -----
-    The worlds are generated in this process (about 0.05 to 0.3 s each on our machine);
-    with an executor they travel set up (:func:`formation.world.set_up_worlds`).
+    The worlds travel as seeds: each batch generates its own (about 0.05 to 0.3 s a world
+    on our machine) where it runs, once for all its pairs and noise levels, so generation
+    is spread over the executor's workers and no set-up world is pickled.
 
     Examples
     --------
@@ -308,37 +326,132 @@ def run_benchmark(levels, pairs, *, split="test", n_worlds, sensor_noise=(0.0,),
         raise ValueError(f"`batch_runs` must be a positive integer, got {short_repr(batch_runs)}")
     probe = Scenario.from_config(f"{SPEC_PREFIX}{levels[0]}:0", leader=pairs[0][0],
                                  follower=pairs[0][1], config=config, t_max=t_max)  # fmt: skip
+    n_conditions = len(pairs) * len(noises)
+    per_task = max(1, min(batch_runs // n_conditions, -(-n_worlds // _TASKS_PER_LEVEL)))
     try:
-        check_batch(min(batch_runs, n_worlds), 2, probe.sim_config().n_steps_max, record=False)
+        check_batch(min(per_task, n_worlds) * n_conditions, 2, probe.sim_config().n_steps_max,
+                    record=False)  # fmt: skip
     except ValueError as err:
         said = str(err).removeprefix("`seeds`").split("; run fewer")[0]
         raise ValueError(f"`batch_runs`{said}; give a smaller batch_runs") from None
     seeds = split_seeds(split, n_worlds)
-    batches, keys = [], []
+    conditions = [(leader, follower, sigma) for leader, follower in pairs for sigma in noises]
+    tasks = []
     for level in levels:
-        worlds = tuple(procedural(seed, level) for seed in seeds)
-        if executor is not None:  # the workers receive the worlds with their set-up
-            set_up_worlds(worlds)
-        for leader, follower in pairs:
-            for sigma in noises:
-                scenario = Scenario.from_config(worlds[0].name, leader=leader,
-                                                follower=follower, config=config,
-                                                sensor_noise=sigma, t_max=t_max)  # fmt: skip
-                for at in range(0, n_worlds, batch_runs):
-                    part = slice(at, at + batch_runs)
-                    batches.append([Cell(scenario, seeds[part], worlds=worlds[part])])
-                    keys.append((level, leader, follower, sigma, seeds[part]))
-    results = run_cells(batches, executor=executor, progress=progress, desc="run_benchmark")
+        scenarios = tuple(Scenario.from_config(f"{SPEC_PREFIX}{level}:{seeds[0]}",
+                                               leader=leader, follower=follower,
+                                               config=config, sensor_noise=sigma,
+                                               t_max=t_max)
+                          for leader, follower, sigma in conditions)  # fmt: skip
+        tasks += [(level, seeds[at:at + per_task], scenarios)
+                  for at in range(0, n_worlds, per_task)]  # fmt: skip
+    sizes = [len(part) * len(conditions) for _, part, _ in tasks]
+    results = run_tasks(_run_worlds, tasks, executor=executor, sizes=sizes, cost=sizes,
+                        progress=progress, desc="run_benchmark")  # fmt: skip
     tables = []
-    for (level, leader, follower, sigma, part), (table,) in zip(keys, results, strict=True):
-        front = {"level": level, "split": split, "world_seed": np.array(part, dtype=np.int64),
-                 "leader": leader, "follower": follower, "sensor_noise": sigma}  # fmt: skip
-        table = table.drop(columns=["run", "leader", "follower"])
-        for i, (name, value) in enumerate(front.items()):
-            table.insert(i, name, value)
-        tables.append(table)
+    for level in levels:
+        for c, (leader, follower, sigma) in enumerate(conditions):
+            for (task_level, part, _), result in zip(tasks, results, strict=True):
+                if task_level != level:
+                    continue
+                front = {"level": level, "split": split,
+                         "world_seed": np.array(part, dtype=np.int64), "leader": leader,
+                         "follower": follower, "sensor_noise": sigma}  # fmt: skip
+                table = result[c].drop(columns=["run", "leader", "follower"])
+                for i, (name, value) in enumerate(front.items()):
+                    table.insert(i, name, value)
+                tables.append(table)
     out = pd.concat(tables, ignore_index=True)
     return out[list(BENCHMARK_COLUMNS)]
+
+
+def _run_worlds(task) -> list[pd.DataFrame]:
+    """One task of :func:`run_benchmark`, in a worker: generate its worlds, then run every
+    condition on them, one batch per pair (the worlds travel as seeds, and each is generated
+    and set up once for all the conditions)."""
+    level, seeds, scenarios = task
+    worlds = tuple(procedural(seed, level) for seed in seeds)
+    out, batch = [], []
+    for scenario in scenarios:  # a pair's noise levels are consecutive: one batch per pair
+        if batch and (batch[0].leader, batch[0].follower) != (scenario.leader,
+                                                               scenario.follower):  # fmt: skip
+            out += simulate_cells([Cell(sc, seeds, worlds=worlds) for sc in batch])
+            batch = []
+        batch.append(scenario)
+    return out + simulate_cells([Cell(sc, seeds, worlds=worlds) for sc in batch])
+
+
+def world_census(levels, *, split="test", n_worlds, executor=None,
+                 progress=False) -> pd.DataFrame:  # fmt: skip
+    """List a benchmark's worlds: what each holds, its digest, and an independent check.
+
+    Parameters
+    ----------
+    levels : sequence of str
+        Levels of :data:`formation.world.procedural.LEVELS` (one name for one level).
+    split : {"design", "test"}
+        Which worlds (:data:`SPLITS`).
+    n_worlds : int
+        Worlds per level, from 1 to :data:`MAX_SPLIT_WORLDS`.
+    executor : concurrent.futures.Executor, optional
+        Where the worlds are generated and checked; in this process when omitted.
+    progress : bool
+        Show a progress bar on stderr, counting worlds.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per world (levels in order, worlds by seed) with :data:`CENSUS_COLUMNS`:
+        ``env`` (the world's spec), ``digest`` (the SHA-256 of the world written as TOML,
+        :func:`formation.world.world_to_toml`: the same on every machine when the world is),
+        ``n_circles``, ``n_polygons`` (the rectangles), ``n_wall_segments`` (the segments
+        of the walls: a circular or oval arena's ring of 64, and the traps' sides; the
+        edge of the area is not a wall) and
+        ``solvable_grid``: :func:`formation.world.disc_path_exists` with the level's margin
+        at :data:`CENSUS_RESOLUTION_PX`, an occupancy-grid search independent of the
+        generator's own lattice check.
+
+    Raises
+    ------
+    ValueError
+        One line naming ``levels``, ``split`` or ``n_worlds``.
+
+    Examples
+    --------
+    >>> t = world_census(["easy"], n_worlds=2)
+    >>> t[["env", "solvable_grid"]].values.tolist()
+    [['procedural:easy:1000000', True], ['procedural:easy:1000001', True]]
+    """
+    levels = (levels,) if isinstance(levels, str) else levels
+    levels = _entries("levels", levels, "level names",
+                      lambda v: _check_level("levels", v))  # fmt: skip
+    split = _check_split(split)
+    seeds = split_seeds(split, _check_n("n_worlds", n_worlds))
+    per_task = max(1, min(50, -(-len(seeds) // _TASKS_PER_LEVEL)))
+    tasks = [(level, seeds[at:at + per_task]) for level in levels
+             for at in range(0, len(seeds), per_task)]  # fmt: skip
+    results = run_tasks(_census, tasks, executor=executor, sizes=[len(t[1]) for t in tasks],
+                        progress=progress, desc="world_census")  # fmt: skip
+    out = pd.DataFrame([row for rows in results for row in rows])
+    out.insert(1, "split", split)
+    return out[list(CENSUS_COLUMNS)]
+
+
+def _census(task) -> list[dict]:
+    """One task of :func:`world_census`: its worlds' rows."""
+    level, seeds = task
+    margin = LEVELS[level]["margin"]
+    rows = []
+    for seed in seeds:
+        world = procedural(seed, level)
+        text = world_to_toml(world)
+        solvable = disc_path_exists(world, margin=margin, resolution=CENSUS_RESOLUTION_PX)
+        rows.append({"level": level, "world_seed": seed, "env": world.name,
+                     "digest": hashlib.sha256(text.encode()).hexdigest(),
+                     "n_circles": len(world.circles), "n_polygons": len(world.polygons),
+                     "n_wall_segments": sum(len(w) - 1 for w in world.walls),
+                     "solvable_grid": solvable})  # fmt: skip
+    return rows
 
 
 def _check_results(results, extra=()):

@@ -24,6 +24,15 @@ the SHA-256 of the engine's code and data files):
   (exact McNemar tests of the paired arrivals, clean and not, p >= 0.001), with a
   :class:`ContractWarning`; otherwise it is recomputed as if stale.
 
+The world benchmark's runs (``data/benchmark/benchmark.toml``, ``make benchmark-data``) are
+stored and re-checked the same way. A grid with ``levels`` is a *benchmark grid*: its fields
+are :data:`BENCHMARK_FIELDS`, :func:`~formation.studies.benchmark.run_benchmark`'s arguments
+(``runs`` is the worlds per level, one run per world and condition), and the re-check re-runs
+the first ``check_runs`` worlds of every level and condition. A benchmark grid without
+``pairs`` is a *census* of its worlds (:func:`~formation.studies.benchmark.world_census`:
+each world's digest and an independent solvability check); a census must be identical on
+every machine, so it has no statistical fallback.
+
 A grid file (TOML) has a ``[defaults]`` table and one ``[grids.NAME]`` table per grid, both
 holding :func:`~formation.studies.robustness.run_grid` arguments: ``envs``, ``pairs`` (a list of
 ``[leader, follower]``), ``runs``, ``n_worlds``, ``seed``, ``sensor_noise``,
@@ -56,18 +65,26 @@ from formation._version import __version__
 from formation.sim import SimConfig
 from formation.stats import mcnemar_exact
 from formation.studies._execution import write_atomically
+from formation.studies.benchmark import MAX_SPLIT_WORLDS, SPLITS, run_benchmark, world_census
 from formation.studies.robustness import check_grid_runs, run_grid
 from formation.studies.scenario import check_scenario_field
+from formation.world import LEVELS
 
-__all__ = ["ENGINE_ROOMS", "GRID_FIELDS", "ContractWarning", "StaleGridWarning", "StoredGrid",
-           "compute_grids", "engine_digest", "load_grids", "stored_grid",
-           "stored_grids"]  # fmt: skip
+__all__ = ["BENCHMARK_FIELDS", "ENGINE_ROOMS", "GRID_FIELDS", "GRID_FILES", "ContractWarning",
+           "StaleGridWarning", "StoredGrid", "compute_grids", "engine_digest", "grid_file",
+           "load_grids", "stored_grid", "stored_grids"]  # fmt: skip
 
 #: The fields a grid may set (:func:`~formation.studies.robustness.run_grid`'s arguments and
 #: ``t_max``).
 GRID_FIELDS = ("envs", "pairs", "runs", "n_worlds", "seed", "sensor_noise", "sensor_dropout",
                "actuator_noise", "fou_scale", "leader_fails_at", "conditions", "obstacle_px",
-               "start_px", "heading_rad", "t_max")  # fmt: skip
+               "start_px", "heading_rad", "t_max", "levels", "split")  # fmt: skip
+#: The fields of a benchmark grid (one with ``levels``): :func:`run_benchmark`'s arguments
+#: (``runs`` is the worlds per level, one run each) and ``leader_fails_at``. Without
+#: ``pairs`` it is a census of the worlds (:func:`world_census`: ``levels``, ``runs``,
+#: ``split``).
+BENCHMARK_FIELDS = ("levels", "pairs", "runs", "split", "sensor_noise", "leader_fails_at",
+                    "t_max")  # fmt: skip
 
 _REQUIRED = ("envs", "pairs", "runs", "n_worlds")
 _LISTS = ("sensor_noise", "sensor_dropout", "actuator_noise", "fou_scale")
@@ -76,6 +93,17 @@ _CONDITION_AXES = ("sensor_noise", "sensor_dropout", "actuator_noise")
 _CONDITION_FIELDS = (*_CONDITION_AXES, "conditions")
 # The order of the rows compared by stored_grids: a cell's identity, then the run.
 _KEYS = ["env", "pair", "fou_scale", "sensor_noise", "sensor_dropout", "actuator_noise", "run"]
+# The same for a benchmark grid's rows (formation.studies.benchmark.run_benchmark's table),
+# and for a census of its worlds (world_census's).
+_BENCHMARK_KEYS = ["level", "leader", "follower", "sensor_noise", "world_seed"]
+_CENSUS_KEYS = ["level", "world_seed"]
+
+
+def _keys(table) -> list[str]:
+    """The columns that name a run of a grid's table, its cell's first (the run's last)."""
+    if "level" not in table.columns:
+        return _KEYS
+    return _BENCHMARK_KEYS if "leader" in table.columns else _CENSUS_KEYS
 
 
 class StaleGridWarning(UserWarning):
@@ -94,8 +122,8 @@ CONTRACT_P = 1e-3
 #: of any of them, docstrings and comments aside, makes every stored table stale.
 ENGINE_ROOMS = ("_data.py", "_validation.py", "constants.py", "controllers", "faults.py",
                 "fuzzy", "kinematics.py", "metrics.py", "numerics.py", "sensors.py", "sim",
-                "studies/robustness.py", "studies/scenario.py", "studies/sweep.py",
-                "world")  # fmt: skip
+                "studies/benchmark.py", "studies/robustness.py", "studies/scenario.py",
+                "studies/sweep.py", "world")  # fmt: skip
 
 
 def _code(path) -> str:
@@ -147,6 +175,44 @@ def engine_digest() -> str:
     return h.hexdigest()
 
 
+#: The repository's grid files, by name: chapter 8's grids and the world benchmark's.
+GRID_FILES = {"robustness": ("robustness", "grids.toml"),
+              "benchmark": ("benchmark", "benchmark.toml")}  # fmt: skip
+
+
+def grid_file(name) -> Path:
+    """Return the path of one of the repository's grid files.
+
+    Parameters
+    ----------
+    name : {"robustness", "benchmark"}
+        ``"robustness"``: chapter 8's grids (``data/robustness/grids.toml``, the default of
+        :func:`stored_grids`); ``"benchmark"``: the world benchmark's runs and census
+        (``data/benchmark/benchmark.toml``).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    ValueError
+        For another name.
+    FileNotFoundError
+        If the file is not there (an installed package ships neither: they stay in the
+        checkout).
+
+    Examples
+    --------
+    >>> grid_file("benchmark").name
+    'benchmark.toml'
+    """
+    if name not in GRID_FILES:
+        raise ValueError(f"`name` must be one of {', '.join(map(repr, GRID_FILES))}, got "
+                         f"{short_repr(name)}")  # fmt: skip
+    return data_path(*GRID_FILES[name])
+
+
 def _number(x) -> bool:
     """A finite real number that a float holds (an integer beyond 1.8e308 is not)."""
     if isinstance(x, bool) or not isinstance(x, int | float):
@@ -174,9 +240,13 @@ def _check_grid(name, grid, fail) -> dict:
         except (TypeError, ValueError) as err:
             bad(key, str(err))
 
+    if "levels" in grid:
+        return _check_benchmark(name, grid, bad, scenario_value)
     for key in grid:
-        if key not in GRID_FIELDS:
-            bad(key, f"unknown field (known: {', '.join(GRID_FIELDS)})")
+        if key not in GRID_FIELDS or key in ("levels", "split"):
+            known = [k for k in GRID_FIELDS if k not in ("levels", "split")]
+            bad(key, f"unknown field (known: {', '.join(known)}; a benchmark grid has "
+                     "`levels`)")  # fmt: skip
     for key in _REQUIRED:
         if key not in grid:
             bad(key, "missing (give it here or in [defaults])")
@@ -187,11 +257,7 @@ def _check_grid(name, grid, fail) -> dict:
                 bad(key, f"must be a non-empty list of world names, got {value!r}")
             out[key] = [scenario_value(key, "env", v) for v in value]
         elif key == "pairs":
-            if not (isinstance(value, list) and value
-                    and all(isinstance(p, list) and len(p) == 2 for p in value)):  # fmt: skip
-                bad(key, f"must be a list of [leader, follower] kinds, got {value!r}")
-            out[key] = [[scenario_value(key, "leader", p[0]),
-                         scenario_value(key, "follower", p[1])] for p in value]  # fmt: skip
+            out[key] = _pair_list(key, value, bad, scenario_value)
         elif key in _INTEGERS:
             least = 0 if key == "seed" else 1
             if isinstance(value, bool) or not isinstance(value, int) or value < least:
@@ -231,6 +297,61 @@ def _check_grid(name, grid, fail) -> dict:
                                                       if "t_max" in out else {})))  # fmt: skip
         except ValueError as err:
             bad("runs", str(err).removeprefix("`runs`: "))
+    return dict(sorted(out.items()))
+
+
+def _pair_list(key, value, bad, scenario_value) -> list:
+    """A grid's ``pairs``: a non-empty list of ``[leader, follower]`` controller kinds."""
+    if not (isinstance(value, list) and value
+            and all(isinstance(p, list) and len(p) == 2 for p in value)):  # fmt: skip
+        bad(key, f"must be a list of [leader, follower] kinds, got {value!r}")
+    return [[scenario_value(key, "leader", p[0]), scenario_value(key, "follower", p[1])]
+            for p in value]  # fmt: skip
+
+
+def _check_benchmark(name, grid, bad, scenario_value) -> dict:
+    """Check a benchmark grid's fields (:data:`BENCHMARK_FIELDS`); return their normal form."""
+    for key in grid:
+        if key not in BENCHMARK_FIELDS:
+            bad(key, f"is not a field of a benchmark grid (one with `levels`; its fields: "
+                     f"{', '.join(BENCHMARK_FIELDS)})")  # fmt: skip
+    if "runs" not in grid:
+        bad("runs", "missing (give it here or in [defaults])")
+    if "pairs" not in grid:  # a census of the worlds: no runs
+        for key in grid:
+            if key not in ("levels", "runs", "split"):
+                bad(key, "is not a field of a world census (a benchmark grid without "
+                         "`pairs`; its fields: levels, runs, split)")  # fmt: skip
+    out = {}
+    for key, value in grid.items():
+        if key == "levels":
+            if not (isinstance(value, list) and value
+                    and all(isinstance(v, str) and v in LEVELS for v in value)):  # fmt: skip
+                bad(key, f"must be a non-empty list of levels ({', '.join(LEVELS)}), got "
+                         f"{short_repr(value)}")  # fmt: skip
+            out[key] = list(value)
+        elif key == "split":
+            if value not in SPLITS:
+                bad(key, f"must be one of {', '.join(SPLITS)}, got {short_repr(value)}")
+            out[key] = value
+        elif key == "pairs":
+            out[key] = _pair_list(key, value, bad, scenario_value)
+        elif key == "runs":
+            if isinstance(value, bool) or not isinstance(value, int) or not (
+                    1 <= value <= MAX_SPLIT_WORLDS):  # fmt: skip
+                bad(key, f"must be an integer from 1 to {MAX_SPLIT_WORLDS:,} (the worlds of "
+                         f"each level, one run each), got {short_repr(value)}")  # fmt: skip
+            out[key] = value
+        elif key == "sensor_noise":
+            if not (isinstance(value, list) and value):
+                bad(key, f"must be a non-empty list of numbers >= 0, got {value!r}")
+            out[key] = [scenario_value(key, key, v) for v in value]
+        else:  # leader_fails_at, t_max
+            out[key] = scenario_value(key, key, value)
+    for key in ("levels", "pairs", "sensor_noise"):
+        again = first_repeat(str(x) for x in out.get(key, []))
+        if again is not None:
+            bad(key, f"must all differ, got {again} twice")
     return dict(sorted(out.items()))
 
 
@@ -284,7 +405,20 @@ def load_grids(path) -> dict[str, dict]:
 
 
 def _run(spec, *, runs=None, executor=None, progress=False) -> pd.DataFrame:
-    """:func:`run_grid` on a grid's fields (``runs`` replaced when given)."""
+    """:func:`run_grid` (or :func:`run_benchmark`) on a grid's fields (``runs`` replaced when
+    given)."""
+    if "levels" in spec and "pairs" not in spec:
+        return world_census(spec["levels"], split=spec.get("split", "test"),
+                            n_worlds=spec["runs"] if runs is None else runs,
+                            executor=executor, progress=progress)  # fmt: skip
+    if "levels" in spec:
+        config = SimConfig(**{k: spec[k] for k in ("leader_fails_at",) if k in spec})
+        return run_benchmark(spec["levels"], [tuple(p) for p in spec["pairs"]],
+                             split=spec.get("split", "test"),
+                             n_worlds=spec["runs"] if runs is None else runs,
+                             sensor_noise=spec.get("sensor_noise", [0.0]),
+                             t_max=spec.get("t_max", SimConfig().t_max), config=config,
+                             executor=executor, progress=progress)  # fmt: skip
     kwargs = {k: v for k, v in spec.items() if k != "t_max"}
     kwargs["pairs"] = [tuple(p) for p in spec["pairs"]]
     if "conditions" in spec:
@@ -419,9 +553,10 @@ class StoredGrid:
     seconds: float = float("nan")
 
     def __str__(self) -> str:
-        n = self.table.groupby(["env", "pair", "sensor_noise", "sensor_dropout",
-                                "actuator_noise", "fou_scale"]).size()  # fmt: skip
-        size = f"{self.name}: {len(n)} cells x {int(n.min()):,} runs"
+        keys = _keys(self.table)
+        n = self.table.groupby(keys[:-1]).size()
+        what = ("levels", "worlds") if keys == _CENSUS_KEYS else ("cells", "runs")
+        size = f"{self.name}: {len(n)} {what[0]} x {int(n.min()):,} {what[1]}"
         if n.min() != n.max():
             size += f" to {int(n.max()):,}"
         if self.stored and self.identical:
@@ -435,6 +570,8 @@ class StoredGrid:
 def _agreement(stored, fresh) -> tuple[float, str]:
     """The smallest exact McNemar p-value of the paired arrivals (clean, and not) of two run
     tables of the same runs, and a line that says it."""
+    if "arrived" not in fresh.columns:  # a census: its worlds must be the same, bit for bit
+        return 0.0, "a census's worlds must be identical on every machine"
     smallest, parts = 1.0, []
     for column in ("arrived", "arrived_clean"):
         a, b = stored[column].to_numpy(dtype=bool), fresh[column].to_numpy(dtype=bool)
@@ -501,8 +638,7 @@ def _difference(stored, fresh) -> str:
         if not same.all():
             i = int(np.flatnonzero(~same.to_numpy())[0])
             row = fresh.iloc[i]
-            cell = ", ".join(f"{k}={row[k]}" for k in ("env", "pair", "sensor_noise",
-                             "sensor_dropout", "actuator_noise", "fou_scale", "run"))  # fmt: skip
+            cell = ", ".join(f"{k}={row[k]}" for k in _keys(fresh))
             return f"{column!r} of the run {cell}: stored {a.iloc[i]!r}, now {b.iloc[i]!r}"
     return ""
 
@@ -516,7 +652,16 @@ def _conditions(spec) -> list[tuple]:
 
 
 def _sorted(table) -> pd.DataFrame:
-    return table.sort_values(_KEYS, kind="stable").reset_index(drop=True)
+    return table.sort_values(_keys(table), kind="stable").reset_index(drop=True)
+
+
+def _head(table, check_runs) -> pd.DataFrame:
+    """The rows of a grid's table that :func:`_fresh_runs` re-runs: each cell's first
+    ``check_runs`` runs (a benchmark's: its first ``check_runs`` worlds of every level)."""
+    if "level" not in table.columns:
+        return table[table["run"] < check_runs]
+    first = table.groupby(_keys(table)[:-1], sort=False)["world_seed"].transform("min")
+    return table[table["world_seed"] < first + check_runs]
 
 
 def _fresh_runs(specs, check_runs, executor) -> dict[str, pd.DataFrame]:
@@ -531,9 +676,17 @@ def _fresh_runs(specs, check_runs, executor) -> dict[str, pd.DataFrame]:
     for names in groups.values():
         union = list(dict.fromkeys(c for n in names for c in _conditions(specs[n])))
         rest = {k: v for k, v in specs[names[0]].items() if k not in _CONDITION_FIELDS}
-        table = _run({**rest, "conditions": union}, runs=check_runs, executor=executor)
-        cells = list(zip(table["sensor_noise"], table["sensor_dropout"], table["actuator_noise"],
-                         strict=True))  # fmt: skip
+        if "levels" in rest and "pairs" not in rest:  # a census: no conditions
+            table = _run(rest, runs=check_runs, executor=executor)
+            cells = [(0.0, 0.0, 0.0)] * len(table)
+        elif "levels" in rest:  # a benchmark grid's conditions are its noise levels
+            table = _run({**rest, "sensor_noise": [c[0] for c in union]}, runs=check_runs,
+                         executor=executor)  # fmt: skip
+            cells = [(x, 0.0, 0.0) for x in table["sensor_noise"]]
+        else:
+            table = _run({**rest, "conditions": union}, runs=check_runs, executor=executor)
+            cells = list(zip(table["sensor_noise"], table["sensor_dropout"],
+                             table["actuator_noise"], strict=True))  # fmt: skip
         for name in names:
             keep = set(_conditions(specs[name]))
             fresh[name] = _sorted(table[[c in keep for c in cells]])
@@ -573,7 +726,7 @@ def stored_grids(names=None, *, path=None, check_runs=50, executor=None,
     ValueError
         For a malformed grid file, an unknown name, or ``check_runs`` not in ``1 .. runs``.
     """
-    path = data_path("robustness", "grids.toml") if path is None else path
+    path = grid_file("robustness") if path is None else path
     grids, names = _named(path, names)
     most = min(grids[n]["runs"] for n in names)
     if isinstance(check_runs, bool) or not isinstance(check_runs, int) or not (
@@ -589,7 +742,7 @@ def stored_grids(names=None, *, path=None, check_runs=50, executor=None,
     for name in names:
         table, reason = read[name]
         if table is not None:
-            head = _sorted(table[table["run"] < check_runs])
+            head = _sorted(_head(table, check_runs))
             diff = _difference(head, fresh[name])
             made_in = float(_about(directory, name).get("seconds", float("nan")))
             if not diff:
