@@ -24,6 +24,8 @@ from formation.plotting import (
     plot_formation,
     plot_formation_geometry,
     plot_fuzzy_variable,
+    plot_level_success,
+    plot_noise_success,
     plot_run,
     plot_runs,
     plot_time_series,
@@ -90,6 +92,16 @@ def _failure_table():
                          "follower crashed": [0, 1], "wandered": [0, 0]})  # fmt: skip
 
 
+def _benchmark_table():
+    """A benchmark_table's columns: five levels, two pairs, two noise levels."""
+    rows = [{"level": level, "leader": pair, "follower": pair, "sensor_noise": sigma,
+             "n_worlds": 500, **{f"{r}_{k}": v for r in ("clean_arrival", "arrival")
+                                 for k, v in (("rate", 0.5), ("lower", 0.4), ("upper", 0.6))}}
+            for level in ("easy", "medium", "hard", "arena-circle", "arena-oval")
+            for pair in ("it2", "t1-8") for sigma in (0.0, 20.0)]  # fmt: skip
+    return pd.DataFrame(rows)
+
+
 FIGURES = {
     "plot_run": lambda run: plot_run(run),
     "plot_runs (3)": lambda run: plot_runs([run, run, run]),
@@ -106,6 +118,8 @@ FIGURES = {
         formation_shape("wedge", 8, spacing=70.0, b=10.0)
     ),
     "plot_failure_outcomes": lambda run: plot_failure_outcomes(_failure_table()),
+    "plot_level_success": lambda run: plot_level_success(_benchmark_table()),
+    "plot_noise_success": lambda run: plot_noise_success(_benchmark_table()),
 }
 
 

@@ -6,6 +6,7 @@ function takes ``ax=None`` (a new figure when omitted) and returns what it drew;
 """
 
 from formation.plotting.animation import animate_run, animation_gif, animation_html, frame_samples
+from formation.plotting.benchmark import plot_level_success, plot_noise_success
 from formation.plotting.failure import OUTCOME_COLOURS, plot_disc_view, plot_failure_outcomes
 from formation.plotting.fingerprint import fingerprint, fingerprinted_figures
 from formation.plotting.formations import plot_formation
@@ -75,7 +76,9 @@ __all__: list[str] = [
     "plot_formation",
     "plot_formation_geometry",
     "plot_fuzzy_variable",
+    "plot_level_success",
     "plot_loop_bode",
+    "plot_noise_success",
     "plot_paths",
     "plot_run",
     "plot_runs",

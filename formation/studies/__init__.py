@@ -8,13 +8,14 @@ Carlo engine: cells, batches, executors, resumable sweeps), :mod:`~formation.stu
 (speed), :mod:`~formation.studies.limits` (the limits chapter's tables),
 :mod:`~formation.studies.formations` (formations of several robots) and
 :mod:`~formation.studies.benchmark` (the world benchmark: design and test worlds, one run per
-world, tables and paired tests with the world as the unit). Each is imported when first used.
+world, tables and paired tests with the world as the unit) and :mod:`~formation.studies.claims`
+(the paper's claims tested on the benchmark). Each is imported when first used.
 """
 
 import importlib
 
-_ROOMS = ("bench", "benchmark", "formations", "limits", "robustness", "scenario", "stored",
-          "sweep", "table2")  # fmt: skip
+_ROOMS = ("bench", "benchmark", "claims", "formations", "limits", "robustness", "scenario",
+          "stored", "sweep", "table2")  # fmt: skip
 
 __all__ = list(_ROOMS)
 
