@@ -11,7 +11,7 @@ JB_FLAGS := -W -n --keep-going
 JB_BUILD := $(BIN)/jupyter-book build . --config book/_config.yml --toc book/_toc.yml \
             --path-output book $(JB_FLAGS)
 
-.PHONY: all book test lint lock clean venv robustness-data figures
+.PHONY: all book test lint lock clean venv robustness-data benchmark-data figures
 
 all: test book
 
@@ -50,6 +50,12 @@ figures: $(STAMP)
 # part of every grid, and computes a grid itself (and warns) when its table is stale.
 robustness-data: $(STAMP)
 	$(BIN)/python -m formation grids data/robustness/grids.toml
+
+# The world benchmark's runs (40,000) and its census of 2,500 worlds, about 17 minutes on two
+# cores (1,018 s), stored in data/benchmark/;
+# its chapter re-runs the first worlds of every cell, as chapter 8 does.
+benchmark-data: $(STAMP)
+	$(BIN)/python -m formation grids data/benchmark/benchmark.toml
 
 # Regenerate environment.lock from environment.in (needs the package registry).
 lock:

@@ -24,6 +24,9 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+#: The data folders that stay in the checkout (stored grids and the world benchmark's runs,
+#: which only the book reads).
+STAYS = ("robustness", "benchmark")
 #: The first line of a README Python example that needs a checkout (the wheel test skips it).
 CHECKOUT_ONLY = "# needs a checkout"
 #: How the README runs the command line, and the same for an installed package.
@@ -134,7 +137,7 @@ def installed_wheel(tmp_path_factory):
     """A new virtual environment outside the checkout with the package's wheel installed."""
     tmp = tmp_path_factory.mktemp("wheel")
     src = tmp / "src"
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "robustness")
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", *STAYS)
     src.mkdir()
     for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy2(ROOT / name, src / name)
@@ -164,11 +167,12 @@ def installed_wheel(tmp_path_factory):
 def test_the_wheel_ships_the_package_data_and_nothing_of_the_checkout(installed_wheel):
     names = set(zipfile.ZipFile(installed_wheel["wheel"]).namelist())
     data = ROOT / "data"
-    files = [p for p in data.rglob("*") if p.is_file() and p.parts[-2] != "robustness"]
+    files = [p for p in data.rglob("*") if p.is_file() and p.parts[-2] not in STAYS]
     shipped = [f"formation/data/{p.relative_to(data).as_posix()}" for p in files]
     assert shipped and not set(shipped) - names
     assert not [n for n in names if n.startswith(("tests/", "notebooks/", "data/", "book/"))]
-    assert not [n for n in names if "/robustness/" in n and n.startswith("formation/data/")]
+    assert not [n for n in names if n.startswith("formation/data/")
+                and any(f"/{folder}/" in n for folder in STAYS)]  # fmt: skip
     modules = {f"formation/{p.relative_to(ROOT / 'formation').as_posix()}"
                for p in (ROOT / "formation").rglob("*.py")}  # fmt: skip
     assert not modules - names
