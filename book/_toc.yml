@@ -15,6 +15,7 @@ parts:
   - caption: Beyond the paper
     chapters:
       - file: notebooks/08_robustness
+      - file: notebooks/08b_benchmark
       - file: notebooks/09_many_robots
       - file: notebooks/10_performance
       - file: notebooks/11_limits
