@@ -300,3 +300,18 @@ def test_every_stored_test_world_passed_the_independent_check():
     census = pd.read_csv(path)
     assert len(census) >= 4 * 500 and census["solvable_grid"].all()
     assert census["digest"].nunique() == len(census)  # no world twice
+
+
+def test_noise_panels_show_their_x_axis_where_the_panel_below_is_empty():
+    # Five levels on a 2 x 3 grid: the third column's only panel is in the first row.
+    runs, _ = _synthetic()
+    levels = ["easy", "medium", "hard", "arena-circle", "arena-oval"]
+    table = benchmark_table(runs[runs["level"] == "good"], n_resamples=100)
+    table = pd.concat([table.assign(level=level) for level in levels], ignore_index=True)
+    fig = plot_noise_success(table)
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in shown] == levels
+    labelled = [ax.get_title() for ax in shown if ax.get_xlabel()]
+    assert labelled == ["hard", "arena-circle", "arena-oval"]
+    assert all(t.get_visible() for t in shown[2].get_xticklabels() if t.get_text())
+    plt.close(fig)

@@ -145,8 +145,11 @@ def plot_noise_success(table, *, rate="clean_arrival", pairs=None, ncols=3):
         ax.grid(alpha=0.3)
     for ax in axes.flat[len(levels) :]:
         ax.set_visible(False)
-    for ax in axes[-1]:
-        ax.set_xlabel("sensor noise σ (px)")
+    for column in axes.T:  # the lowest panel of each column shows the x axis
+        shown = [ax for ax in column if ax.get_visible()]
+        if shown:
+            shown[-1].set_xlabel("sensor noise σ (px)")
+            shown[-1].xaxis.set_tick_params(labelbottom=True)
     for ax in axes[:, 0]:
         ax.set_ylabel(f"{_RATES[rate]} (%)")
     legend_below(fig, list(axes.flat), ncol=len(pairs), fontsize=11)
