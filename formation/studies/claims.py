@@ -132,16 +132,18 @@ def _label(pair) -> str:
     return "/".join(pair)
 
 
-def _values(results, pair, level, sigma, column) -> pd.Series:
-    """Each world's ``column`` for one pair, level and noise level, indexed by world seed."""
+def _values(results, pair, level, sigma, column, *, name="results",
+            empty=False) -> pd.Series:  # fmt: skip
+    """Each world's ``column`` for one pair, level and noise level, indexed by world seed
+    (no world at all is an error unless ``empty``)."""
     rows = results[(results["leader"] == pair[0]) & (results["follower"] == pair[1])
                    & (results["level"] == level)
                    & (results["sensor_noise"] == sigma)]  # fmt: skip
-    if rows.empty:
-        raise ValueError(f"`results` has no run of {_label(pair)} at level {level!r}, "
+    if rows.empty and not empty:
+        raise ValueError(f"`{name}` has no run of {_label(pair)} at level {level!r}, "
                          f"sensor_noise {sigma!r}")  # fmt: skip
     if rows["world_seed"].duplicated().any():
-        raise ValueError(f"`results` has more than one run per world for {_label(pair)} at "
+        raise ValueError(f"`{name}` has more than one run per world for {_label(pair)} at "
                          f"level {level!r}, sensor_noise {sigma!r} (one run per world: a "
                          "run_benchmark table)")  # fmt: skip
     return rows.set_index("world_seed")[column].astype(float).sort_index()
@@ -300,12 +302,7 @@ def benchmark_verdicts(runs, fail, *, alpha=0.05, margin=MARGIN, n_resamples=20_
     failed = fail[fail["leader_failed"].astype(bool)]
     for pair in fail_pairs:
         for level in levels:
-            mine = failed[(failed["level"] == level) & (failed["leader"] == pair[0])
-                          & (failed["follower"] == pair[1])]  # fmt: skip
-            ok = mine[SUCCESS].to_numpy(dtype=float)  # one run per world: checked below
-            if mine["world_seed"].duplicated().any():
-                raise ValueError(f"`fail` has more than one run per world for {_label(pair)} "
-                                 f"at level {level!r}")  # fmt: skip
+            ok = _values(failed, pair, level, 0.0, SUCCESS, name="fail", empty=True).to_numpy()
             rows.append(_interval_row("d", level, _label(pair), ok, threshold=0.5))
     for pair in fail_pairs:
         if pair == it2:
